@@ -1,0 +1,30 @@
+# Two commands do all the set-up: `make train` and `make test`. Each builds .venv when missing,
+# installing the CPU build of torch 2.13.0 first so that the project's `torch>=` is already met.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: train test bench lint clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+train: $(STAMP)
+	$(PY) recipes/ppo_mol.py $(ARGS)
+
+test: $(STAMP)
+	$(PY) -m pytest -q $(ARGS)
+
+bench: $(STAMP)
+	$(PY) benchmarks/env_throughput.py
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check mol_torchrl recipes tests benchmarks
+
+clean:
+	rm -rf $(VENV)

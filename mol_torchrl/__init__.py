@@ -1,0 +1,10 @@
+"""mol_torchrl: Multi-Objective Learning (MOL) curricula for command-conditioned locomotion, in TorchRL."""
+
+import os
+
+# Headless machines have no display for MuJoCo's default GLFW renderer: render offscreen through
+# EGL instead (Mesa's software EGL where there is no GPU). Must be set before mujoco is imported.
+if "DISPLAY" not in os.environ:
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+__version__ = "0.1.0"

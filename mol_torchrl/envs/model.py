@@ -1,0 +1,143 @@
+"""Loading a 12-DoF quadruped MJCF and resolving the names QuadrupedEnv relies on.
+
+The naming contract (our ``assets/quadruped.xml`` follows it): legs ``FL, FR, HL, HR``; per leg
+the joints ``{leg}_hip_abduction``, ``{leg}_hip_flexion``, ``{leg}_knee``, each driven by a
+position actuator of the same name; feet geoms ``{leg}_foot``; a free-floating base body; a
+standing keyframe. Another model (a Unitree Go2 from MuJoCo Menagerie, say) either follows it or
+passes its own names through ``joint_names`` / ``actuator_names`` / ``foot_geoms``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from mol_torchrl.envs.scenarios import Scenario
+
+ASSETS = Path(__file__).parent / "assets"
+DEFAULT_MODEL = ASSETS / "quadruped.xml"
+LEGS = ("FL", "FR", "HL", "HR")
+PARTS = ("hip_abduction", "hip_flexion", "knee")
+JOINT_NAMES = tuple(f"{leg}_{part}" for leg in LEGS for part in PARTS)
+FOOT_GEOMS = tuple(f"{leg}_foot" for leg in LEGS)
+
+
+@dataclass
+class QuadrupedModel:
+    """An MjModel with the indices the env needs, in the canonical joint order.
+
+    ``qpos_idx``/``dof_idx``/``act_idx`` map the canonical order (``JOINT_NAMES``) to the
+    model's qpos, qvel and ctrl columns; ``stand`` holds the standing joint angles and
+    ``ctrl_low``/``ctrl_high`` the position-target limits, both in canonical order.
+    """
+
+    mj: mujoco.MjModel
+    joint_names: tuple[str, ...]
+    qpos_idx: np.ndarray
+    dof_idx: np.ndarray
+    act_idx: np.ndarray
+    foot_geom_ids: np.ndarray
+    base_body_id: int
+    stand_qpos: np.ndarray  # full qpos of the standing keyframe
+    stand: np.ndarray  # standing joint angles, canonical order
+    ctrl_low: np.ndarray
+    ctrl_high: np.ndarray
+    keyframe: int
+    base_touch_adr: int | None  # sensordata address of a base touch sensor, if any
+
+    @property
+    def nominal_height(self) -> float:
+        return float(self.stand_qpos[2])
+
+
+def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names: Sequence[str], what: str) -> np.ndarray:
+    ids = [mujoco.mj_name2id(model, obj, name) for name in names]
+    missing = [name for name, i in zip(names, ids) if i < 0]
+    if missing:
+        raise ValueError(f"The model has no {what} named {missing}; expected {list(names)}.")
+    return np.asarray(ids)
+
+
+def load_quadruped(
+    model_path: str | Path | None = None,
+    *,
+    scenario: Scenario,
+    timestep: float | None = None,
+    joint_names: Sequence[str] | None = None,
+    actuator_names: Sequence[str] | None = None,
+    foot_geoms: Sequence[str] | None = None,
+    keyframe: str | int = "stand",
+) -> QuadrupedModel:
+    """Compile the MJCF at ``model_path`` (default: ours) and resolve its joints for the env.
+
+    ``scenario`` confines its locked joints: their range becomes +-lock around the standing angle,
+    enforced by a stiff joint limit and by clipping the position target to the same range.
+    """
+    path = Path(model_path) if model_path is not None else DEFAULT_MODEL
+    if not path.is_file():
+        raise FileNotFoundError(f"model_path={str(path)!r} is not a file; expected an MJCF (.xml).")
+    mj = mujoco.MjModel.from_xml_path(str(path))
+    if mj.nu != 12:
+        raise ValueError(f"The model at {str(path)!r} has {mj.nu} actuators; expected 12 (a 12-DoF quadruped).")
+    if mj.njnt < 1 or mj.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE:
+        raise ValueError(f"The model at {str(path)!r} must start with a free joint on its base body.")
+    if timestep is not None:
+        if timestep <= 0:
+            raise ValueError(f"timestep={timestep} must be > 0 seconds.")
+        mj.opt.timestep = timestep
+
+    joint_names = tuple(joint_names or JOINT_NAMES)
+    if len(joint_names) != 12:
+        raise ValueError(f"joint_names has {len(joint_names)} names; expected 12.")
+    actuator_names = tuple(actuator_names or joint_names)
+    joints = _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")
+    acts = _ids(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_names, "actuator")
+    feet = _ids(mj, mujoco.mjtObj.mjOBJ_GEOM, tuple(foot_geoms or FOOT_GEOMS), "foot geom")
+
+    key = keyframe if isinstance(keyframe, int) else mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_KEY, keyframe)
+    if not 0 <= key < mj.nkey:
+        raise ValueError(f"The model has no keyframe {keyframe!r}; it has {mj.nkey} keyframes.")
+    stand_qpos = mj.key_qpos[key].copy()
+    qpos_idx = mj.jnt_qposadr[joints]
+    stand = stand_qpos[qpos_idx].copy()
+    ctrl_low = mj.actuator_ctrlrange[acts, 0].copy()
+    ctrl_high = mj.actuator_ctrlrange[acts, 1].copy()
+    unlimited = mj.actuator_ctrllimited[acts] == 0
+    ctrl_low[unlimited], ctrl_high[unlimited] = -np.inf, np.inf
+
+    for k, (name, j) in enumerate(zip(joint_names, joints)):
+        if not scenario.locks(_canonical(k)) and not scenario.locks(name):
+            continue
+        low, high = stand[k] - scenario.lock_radians, stand[k] + scenario.lock_radians
+        mj.jnt_range[j] = (low, high)
+        mj.jnt_limited[j] = 1
+        # the stiffest limit MuJoCo allows at this timestep (time constant 2 dt, critical damping)
+        mj.jnt_solref[j] = (2 * mj.opt.timestep, 1.0)
+        mj.jnt_solimp[j, :2] = (0.99, 0.999)
+        ctrl_low[k], ctrl_high[k] = low, high
+
+    touch = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SENSOR, "base_touch")
+    return QuadrupedModel(
+        mj=mj,
+        joint_names=joint_names,
+        qpos_idx=qpos_idx,
+        dof_idx=mj.jnt_dofadr[joints],
+        act_idx=acts,
+        foot_geom_ids=feet,
+        base_body_id=int(mj.jnt_bodyid[0]),
+        stand_qpos=stand_qpos,
+        stand=stand,
+        ctrl_low=ctrl_low,
+        ctrl_high=ctrl_high,
+        keyframe=int(key),
+        base_touch_adr=int(mj.sensor_adr[touch]) if touch >= 0 else None,
+    )
+
+
+def _canonical(k: int) -> str:
+    """The canonical name of the k-th joint, so that scenarios match any model's joints."""
+    return JOINT_NAMES[k]

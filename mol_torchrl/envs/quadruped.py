@@ -1,0 +1,203 @@
+"""QuadrupedEnv: a natively batched TorchRL env of a 12-DoF quadruped on MuJoCo."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Binary, Bounded, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from mol_torchrl.envs.model import load_quadruped
+from mol_torchrl.envs.scenarios import Scenario, get_scenario
+from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim
+
+# the policy's observation: the first features of QuadrupedSim.features_block()
+OBSERVATION_LAYOUT = FEATURES[:6]
+OBSERVATION_DIM = sum(size for _, size in OBSERVATION_LAYOUT)
+# the features reported under their own key, for rewards, metrics and visualisation
+_EXTRA_KEYS = {key: COLUMNS[key] for key in ("velocity", "base_height", "up", "joint_pos", "joint_vel")}
+_EXTRA_KEYS["applied_action"] = COLUMNS["last_action"]
+
+
+class QuadrupedEnv(EnvBase):
+    """A 12-DoF quadruped, ``num_envs`` simulations stepped at once, batch_size ``[num_envs]``.
+
+    The env simulates and observes; the task (a velocity command and the tracking reward) is
+    composed on top of it by transforms (:class:`~mol_torchrl.transforms.VelocityCommand`), so its
+    own ``reward`` is 0.
+
+    Args:
+        num_envs: number of simulations (> 0).
+        scenario: ``"nominal"``, ``"limited"``, ``"back"``, ``"run"`` or a :class:`Scenario`.
+
+    Keyword Args:
+        seed: seed of the reset noise.
+        device: where the output tensors live (physics always runs on the CPU).
+        model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract).
+        control_period: seconds per control step: 0.02 (default) or the paper's 0.1.
+        timestep: physics timestep in seconds; ``control_period`` must be a multiple of it.
+            Default 0.005 s with the model's ``implicitfast`` integrator (largest stable step:
+            ``benchmarks/timestep_stability.py``).
+        episode_steps: control steps before truncation (400).
+        action_scale: radians of position target per unit of action around the standing pose.
+        reset_noise: half-width of the uniform reset noise on joint angles and velocities.
+        fall_tilt_degrees: a tilt of the base's up axis beyond this ends the episode.
+        fall_height: a base below this height (m) ends the episode; a base contact always does.
+        nthread: threads of MuJoCo's pool (default: all cores).
+        joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
+            follow our naming.
+
+    Output keys: ``observation`` [45] (see ``OBSERVATION_LAYOUT``), and for rewards and metrics
+    ``velocity`` (vx, vy in the body frame, yaw rate), ``base_height``, ``up``, ``joint_pos``
+    (absolute), ``joint_vel``, ``applied_action``, and ``unstable`` (the env went numerically
+    unstable and was reset; the step is then truncated).
+    """
+
+    batch_locked = True
+
+    def __init__(
+        self,
+        num_envs: int = 1,
+        scenario: str | Scenario = "nominal",
+        *,
+        seed: int | None = None,
+        device: torch.device | str = "cpu",
+        model_path: str | Path | None = None,
+        control_period: float = 0.02,
+        timestep: float = 0.005,
+        episode_steps: int = 400,
+        action_scale: float = 0.5,
+        reset_noise: float = 0.05,
+        fall_tilt_degrees: float = 60.0,
+        fall_height: float = 0.12,
+        nthread: int | None = None,
+        joint_names: Sequence[str] | None = None,
+        actuator_names: Sequence[str] | None = None,
+        foot_geoms: Sequence[str] | None = None,
+        keyframe: str | int = "stand",
+    ):
+        if not isinstance(num_envs, int) or num_envs <= 0:
+            raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
+        if episode_steps <= 0:
+            raise ValueError(f"episode_steps={episode_steps} must be a positive integer.")
+        substeps = round(control_period / timestep)
+        if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
+            raise ValueError(
+                f"control_period={control_period} must be a positive multiple of timestep={timestep}."
+            )
+        super().__init__(device=device, batch_size=torch.Size([num_envs]))
+        self.scenario = get_scenario(scenario)
+        self.num_envs = num_envs
+        self.control_period = control_period
+        self.episode_steps = episode_steps
+        self.quadruped = load_quadruped(
+            model_path,
+            scenario=self.scenario,
+            timestep=timestep,
+            joint_names=joint_names,
+            actuator_names=actuator_names,
+            foot_geoms=foot_geoms,
+            keyframe=keyframe,
+        )
+        self.sim = QuadrupedSim(
+            self.quadruped,
+            num_envs,
+            scenario=self.scenario,
+            substeps=substeps,
+            action_scale=action_scale,
+            reset_noise=reset_noise,
+            fall_tilt_degrees=fall_tilt_degrees,
+            fall_height=fall_height,
+            nthread=os.cpu_count() if nthread is None else nthread,
+        )
+        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self._make_specs()
+        self._rng = np.random.default_rng(seed)
+
+    # ---------------------------------------------------------------- specs
+    def _make_specs(self) -> None:
+        n = self.num_envs
+        vec = lambda k: Unbounded(shape=(n, k), dtype=torch.float32, device=self.device)  # noqa: E731
+        self.observation_spec = Composite(
+            observation=vec(OBSERVATION_DIM),
+            velocity=vec(3),
+            base_height=vec(1),
+            up=vec(3),
+            joint_pos=vec(12),
+            joint_vel=vec(12),
+            applied_action=vec(12),
+            unstable=Binary(n=1, shape=(n, 1), dtype=torch.bool, device=self.device),
+            shape=(n,),
+            device=self.device,
+        )
+        self.action_spec = Bounded(-1.0, 1.0, shape=(n, 12), dtype=torch.float32, device=self.device)
+        self.reward_spec = Unbounded(shape=(n, 1), dtype=torch.float32, device=self.device)
+        flag = lambda: Binary(n=1, shape=(n, 1), dtype=torch.bool, device=self.device)  # noqa: E731
+        self.done_spec = Composite(done=flag(), terminated=flag(), truncated=flag(), shape=(n,), device=self.device)
+
+    @property
+    def physics_dt(self) -> float:
+        return float(self.quadruped.mj.opt.timestep)
+
+    @property
+    def unstable_total(self) -> int:
+        """Unstable simulations reset since construction."""
+        return self.sim.unstable_total
+
+    # ---------------------------------------------------------------- observation
+    def _output(self, unstable: np.ndarray, terminal: bool) -> TensorDict:
+        """The output tensordict of the current state, every observation key a view of one new
+        tensor; with ``terminal``, the reward and the done flags of a step too."""
+        block_np = self.sim.features_block()
+        block = torch.from_numpy(block_np)
+        source = {"observation": block[:, :OBSERVATION_DIM]}
+        source.update({key: block[:, cols] for key, cols in _EXTRA_KEYS.items()})
+        unstable_t = torch.from_numpy(unstable).reshape(-1, 1)
+        source["unstable"] = unstable_t
+        if terminal:
+            terminated = torch.from_numpy(self.sim.fallen(block_np)).reshape(-1, 1) & ~unstable_t
+            truncated = torch.from_numpy(self._steps >= self.episode_steps).reshape(-1, 1) | unstable_t
+            source.update(
+                reward=torch.zeros(self.num_envs, 1),
+                terminated=terminated,
+                truncated=truncated,
+                done=terminated | truncated,
+            )
+        else:
+            flags = torch.zeros(self.num_envs, 1, dtype=torch.bool)
+            source.update(terminated=flags, truncated=flags.clone(), done=flags.clone())
+        if self.device.type != "cpu":
+            source = {key: value.to(self.device, non_blocking=True) for key, value in source.items()}
+        # every value is built here with the right shape and device: skip TensorDict's checks
+        return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
+
+    # ---------------------------------------------------------------- reset / step
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        mask = None
+        if tensordict is not None and "_reset" in tensordict.keys():
+            mask = tensordict.get("_reset").reshape(-1).cpu().numpy()
+            if mask.all():
+                mask = None
+        self.sim.reset(mask, rng=self._rng)
+        self._steps[slice(None) if mask is None else mask] = 0
+        return self._output(np.zeros(self.num_envs, dtype=bool), terminal=False)
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        action = tensordict.get("action")
+        if action.shape != (self.num_envs, 12):
+            raise ValueError(f"action has shape {tuple(action.shape)}; expected ({self.num_envs}, 12).")
+        action = action.detach().cpu().numpy()
+        if not np.isfinite(action).all():
+            bad = np.flatnonzero(~np.isfinite(action).all(1)).tolist()
+            raise ValueError(f"action holds NaN or inf values in envs {bad}; expected finite values in [-1, 1].")
+        unstable = self.sim.step(action)
+        self._steps += 1
+        return self._output(unstable, terminal=True)
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
