@@ -24,6 +24,8 @@ LEGS = ("FL", "FR", "HL", "HR")
 PARTS = ("hip_abduction", "hip_flexion", "knee")
 JOINT_NAMES = tuple(f"{leg}_{part}" for leg in LEGS for part in PARTS)
 FOOT_GEOMS = tuple(f"{leg}_foot" for leg in LEGS)
+LOCK_DAMPING = 400.0  # N m s / rad on a confined joint: a brake
+LOCK_ARMATURE = 1.0  # kg m^2 of reflected inertia on a confined joint
 
 
 @dataclass
@@ -46,6 +48,8 @@ class QuadrupedModel:
     stand: np.ndarray  # standing joint angles, canonical order
     ctrl_low: np.ndarray
     ctrl_high: np.ndarray
+    joint_low: np.ndarray  # joint ranges, canonical order (-inf/inf where unlimited)
+    joint_high: np.ndarray
     keyframe: int
     base_touch_adr: int | None  # sensordata address of a base touch sensor, if any
 
@@ -115,11 +119,19 @@ def load_quadruped(
         low, high = stand[k] - scenario.lock_radians, stand[k] + scenario.lock_radians
         mj.jnt_range[j] = (low, high)
         mj.jnt_limited[j] = 1
-        # the stiffest limit MuJoCo allows at this timestep (time constant 2 dt, critical damping)
+        # MuJoCo's limits are soft: under impacts a joint overshoots them by about a degree. So the
+        # stop acts from half the lock inside the range (margin), as stiff as this timestep allows,
+        # and a brake (damping, reflected inertia) slows the joint: measured under random actions
+        # (tests/test_scenarios.py), no confined joint leaves the range.
+        mj.jnt_margin[j] = scenario.lock_radians / 2
         mj.jnt_solref[j] = (2 * mj.opt.timestep, 1.0)
-        mj.jnt_solimp[j, :2] = (0.99, 0.999)
+        mj.dof_damping[mj.jnt_dofadr[j]] = LOCK_DAMPING
+        mj.dof_armature[mj.jnt_dofadr[j]] = LOCK_ARMATURE
         ctrl_low[k], ctrl_high[k] = low, high
 
+    limited = mj.jnt_limited[joints] == 1
+    joint_low = np.where(limited, mj.jnt_range[joints, 0], -np.inf)
+    joint_high = np.where(limited, mj.jnt_range[joints, 1], np.inf)
     touch = mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_SENSOR, "base_touch")
     return QuadrupedModel(
         mj=mj,
@@ -133,6 +145,8 @@ def load_quadruped(
         stand=stand,
         ctrl_low=ctrl_low,
         ctrl_high=ctrl_high,
+        joint_low=joint_low,
+        joint_high=joint_high,
         keyframe=int(key),
         base_touch_adr=int(mj.sensor_adr[touch]) if touch >= 0 else None,
     )

@@ -144,7 +144,8 @@ class QuadrupedSim:
         self.batch.reset(ids=ids, keyframe=m.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if self.reset_noise > 0:
             rng = rng if rng is not None else np.random.default_rng()
-            self.qpos[np.ix_(ids, m.qpos_idx)] += rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, 12))
+            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, 12))
+            self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, self.qvel.shape[1]))
         self.last_action[ids] = 0.0
         self.batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_ACC)  # sensors of the new state
