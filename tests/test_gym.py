@@ -39,7 +39,7 @@ def test_gym_env_shares_physics_with_the_batched_env():
 def test_gym_env_episode_ends_by_truncation_at_episode_steps():
     env = gymnasium.make(ENV_ID, episode_steps=20)
     env.reset(seed=0)
-    for t in range(20):
+    for _ in range(20):
         *_, terminated, truncated, _ = env.step(np.zeros(12, dtype=np.float32))
         assert not terminated
     assert truncated

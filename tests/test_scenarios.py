@@ -69,7 +69,8 @@ def test_scenarios_are_named_objects():
     custom = Scenario("stiff_knees", locked_joints=(r".*_knee",), lock_degrees=2.0)
     assert get_scenario(custom) is custom
     assert custom.locks("FL_knee") and not custom.locks("FL_hip_flexion")
-    with pytest.raises(ValueError, match=r"Unknown scenario 'uphill'; expected one of \['back', 'limited', 'nominal', 'run'\]"):
+    expected = r"Unknown scenario 'uphill'; expected one of \['back', 'limited', 'nominal', 'run'\]"
+    with pytest.raises(ValueError, match=expected):
         get_scenario("uphill")
     with pytest.raises(ValueError, match="action_deadzone=1.5"):
         Scenario("bad", action_deadzone=1.5)

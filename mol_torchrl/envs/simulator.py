@@ -18,12 +18,10 @@ from mujoco.batch import Batch, SimulationError
 from mol_torchrl.envs.model import QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
 
-# warnings that mean the integration broke down (MuJoCo has then already reset that simulation)
-_INSTABILITY_WARNINGS = [
-    int(mujoco.mjtWarning.mjWARN_BADQPOS),
-    int(mujoco.mjtWarning.mjWARN_BADQVEL),
-    int(mujoco.mjtWarning.mjWARN_BADQACC),
-]
+# MuJoCo checks qpos, qvel and qacc for NaN, inf or huge values at every substep; when one fails it
+# resets that simulation and counts a warning. These three warnings, contiguous, mean instability.
+_INSTABILITY = slice(int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQACC) + 1)
+assert _INSTABILITY.stop - _INSTABILITY.start == 3
 
 # the features, in the order of the columns of QuadrupedSim.features_block()
 FEATURES = (
@@ -99,7 +97,6 @@ class QuadrupedSim:
         self.qpos = self.batch.bind("qpos")
         self.qvel = self.batch.bind("qvel")
         self.ctrl = self.batch.bind("ctrl")
-        self._qacc = self.batch.bind("qacc")
         self._sensordata = self.batch.bind("sensordata") if model.base_touch_adr is not None else None
         self._warnings = self.batch.warning  # (N, nwarning, [lastinfo, number]), live
         self.last_action = np.zeros((num_envs, 12))
@@ -120,14 +117,15 @@ class QuadrupedSim:
         m = self.model
         self.last_action = self.applied_action(action)
         self.ctrl[:, m.act_idx] = np.clip(m.stand + self.action_scale * self.last_action, m.ctrl_low, m.ctrl_high)
-        before = self._warnings[:, _INSTABILITY_WARNINGS, 1].sum(1)
-        unstable = np.zeros(self.num_envs, dtype=bool)
+        before = self._warnings[:, _INSTABILITY, 1].sum(1)
         try:
             self.batch.step(nstep=self.substeps)
+            failed = None
         except SimulationError as err:  # MuJoCo raised in these simulations only
-            unstable[err.ids] = True
-        unstable |= self._warnings[:, _INSTABILITY_WARNINGS, 1].sum(1) != before
-        unstable |= ~np.isfinite(self.qpos).all(1) | ~np.isfinite(self.qvel).all(1) | ~np.isfinite(self._qacc).all(1)
+            failed = err.ids
+        unstable = self._warnings[:, _INSTABILITY, 1].sum(1) != before
+        if failed is not None:
+            unstable[failed] = True
         if unstable.any():
             self.unstable_total += int(unstable.sum())
             self.reset(unstable)
@@ -144,7 +142,8 @@ class QuadrupedSim:
         self.batch.reset(ids=ids, keyframe=m.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if self.reset_noise > 0:
             rng = rng if rng is not None else np.random.default_rng()
-            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, 12))
+            noise = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, 12))
+            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + noise
             self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, self.qvel.shape[1]))
         self.last_action[ids] = 0.0

@@ -1,0 +1,230 @@
+"""Env throughput: QuadrupedEnv against MuJoCo's own batched stepping and what users would otherwise use.
+
+In one run, for N in {1, 16, 64, 256} envs, at the default control period (0.02 s) and at the
+paper's (0.1 s):
+  (a) raw ``mujoco.batch.Batch`` stepping of the same model with constant controls: the limit;
+  (a') raw ``Batch`` fed the same random position targets as (b), without resets: the limit in
+       the physics regime of (b) (robots flailing and falling make more contacts than standing);
+  (b) QuadrupedEnv with random actions (uniform in [-1, 1]), auto-resetting fallen robots;
+  (b0) QuadrupedEnv with action 0 (the physics regime of (a): isolates the env's overhead);
+and, at 0.02 s, against what a user would otherwise write, all doing the same work per env step
+(physics, observation and the tracking reward):
+  (b+r) QuadrupedEnv with random actions plus the tracking reward, computed batched;
+  (c) TorchRL ``ParallelEnv`` with 2 workers, each a ``SerialEnv`` of our gymnasium env (``GymEnv``);
+  (d) gymnasium ``AsyncVectorEnv`` of our gymnasium env (one process per env).
+Methods run in short blocks interleaved round-robin and report the median block, since absolute
+speed drifts on a shared machine; (c) and (d) are each measured beside (b+r) with no other
+simulation alive. Figures go to benchmarks/README.md.
+
+    python benchmarks/env_throughput.py [--sizes 1 16 64 256] [--rounds 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import time
+
+import gymnasium
+import mujoco
+import numpy as np
+import torch
+from mujoco.batch import Batch
+from torchrl.envs import GymEnv, ParallelEnv, SerialEnv
+
+from mol_torchrl.envs import ENV_ID, QuadrupedEnv
+from mol_torchrl.transforms import tracking_reward
+
+try:
+    from benchmarks.report import write_section
+except ImportError:  # run as a script from the repository root
+    from report import write_section
+
+BLOCK_SECONDS = 0.25
+
+
+class Raw:
+    name = "(a) raw mujoco.batch"
+
+    def __init__(self, n, period):
+        # a Batch of the same model on all cores, started from the same (noisy) reset as the env's
+        env = QuadrupedEnv(n, seed=0, control_period=period)
+        env.reset()
+        self.substeps = env.sim.substeps
+        self.batch = Batch(env.quadruped.mj, n, os.cpu_count())
+        self.batch.bind("qpos")[:] = env.sim.qpos
+        self.batch.bind("qvel")[:] = env.sim.qvel
+        self.batch.bind("ctrl")[:] = env.quadruped.mj.key_ctrl[env.quadruped.keyframe]
+        self.batch.forward()
+
+    def run(self, steps):
+        for _ in range(steps):
+            self.batch.step(nstep=self.substeps)
+
+
+def random_actions(n):
+    g = torch.Generator().manual_seed(0)
+    return torch.rand(64, n, 12, generator=g) * 2 - 1
+
+
+class RawRandom(Raw):
+    name = "(a') raw mujoco.batch, random targets"
+
+    def __init__(self, n, period):
+        super().__init__(n, period)
+        q = QuadrupedEnv(1).quadruped
+        self.targets = np.clip(q.stand + 0.5 * random_actions(n).numpy(), q.ctrl_low, q.ctrl_high)
+        self.ctrl = self.batch.bind("ctrl")
+
+    def run(self, steps):
+        for t in range(steps):
+            self.ctrl[:] = self.targets[t % 64]
+            self.batch.step(nstep=self.substeps)
+
+
+class Ours:
+    def __init__(self, n, period, amplitude, reward=False):
+        self.name = {
+            (True, False): "(b) QuadrupedEnv, random actions",
+            (False, False): "(b0) QuadrupedEnv, action 0",
+            (True, True): "(b+r) QuadrupedEnv + reward, random actions",
+        }[(bool(amplitude), reward)]
+        self.env = QuadrupedEnv(n, seed=0, control_period=period)
+        self.substeps = self.env.sim.substeps
+        self.actions = random_actions(n) * amplitude
+        self.command = torch.rand(n, 3, generator=torch.Generator().manual_seed(1)) * 2 - 1
+        self.reward = reward
+        self.td = self.env.reset()
+
+    def run(self, steps):
+        td = self.td
+        for t in range(steps):
+            td["action"] = self.actions[t % 64]
+            td, nxt = self.env.step_and_maybe_reset(td)
+            if self.reward:
+                out = td["next"]
+                tracking_reward(self.command, out["velocity"], out["up"], out["base_height"], out["joint_vel"])
+            td = nxt
+        self.td = td
+
+
+class TorchRLParallel:
+    name = "(c) TorchRL ParallelEnv(2) of GymEnv"
+
+    def __init__(self, n, period):
+        workers = 2 if n >= 2 else 1
+        per_worker = n // workers
+        make = lambda: SerialEnv(per_worker, lambda: GymEnv(ENV_ID, control_period=period))  # noqa: E731
+        self.env = ParallelEnv(workers, make, mp_start_method="fork")
+        self.substeps = round(period / 0.005)
+        self.td = self.env.reset()
+        self.n = n
+
+    def run(self, steps):
+        td = self.td
+        for _ in range(steps):
+            td["action"] = torch.rand(td.batch_size + (12,)) * 2 - 1
+            _, td = self.env.step_and_maybe_reset(td)
+        self.td = td
+
+    def close(self):
+        self.env.close()
+
+
+class GymAsync:
+    name = "(d) gymnasium AsyncVectorEnv"
+
+    def __init__(self, n, period):
+        self.env = gymnasium.vector.AsyncVectorEnv(
+            [lambda: gymnasium.make(ENV_ID, control_period=period)] * n, context="fork"
+        )
+        self.env.reset(seed=0)
+        self.substeps = round(period / 0.005)
+        self.n = n
+
+    def run(self, steps):
+        for _ in range(steps):
+            self.env.step(np.random.uniform(-1, 1, (self.n, 12)).astype(np.float32))
+
+    def close(self):
+        self.env.close()
+
+
+def measure(methods, rounds):
+    """Steps/s of each method: median over ``rounds`` interleaved blocks of ~BLOCK_SECONDS."""
+    steps = {}
+    for m in methods:  # calibrate the block length, which also warms up
+        t = time.perf_counter()
+        m.run(5)
+        per_step = (time.perf_counter() - t) / 5
+        steps[m] = max(5, int(BLOCK_SECONDS / per_step))
+    rates = {m: [] for m in methods}
+    for _ in range(rounds):
+        for m in methods:
+            t = time.perf_counter()
+            m.run(steps[m])
+            rates[m].append(steps[m] / (time.perf_counter() - t))
+    return {m: statistics.median(r) for m, r in rates.items()}
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64, 256])
+    parser.add_argument("--rounds", type=int, default=7)
+    parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md")
+    args = parser.parse_args()
+    torch.set_num_threads(1)  # MuJoCo's pool owns the cores
+
+    rows, versus = [], []
+    for period in (0.02, 0.1):
+        for n in args.sizes:
+            methods = [Raw(n, period), RawRandom(n, period), Ours(n, period, 1.0), Ours(n, period, 0.0)]
+            rates = measure(methods, args.rounds)
+            raw = rates[methods[0]]
+            for m in methods:
+                env_steps = rates[m] * n
+                rows.append((period, n, m.name, env_steps, env_steps * m.substeps, rates[m] / raw))
+                print(f"period {period} N={n:4d} {m.name:40s} {env_steps:9.0f} env-steps/s "
+                      f"{env_steps * m.substeps:10.0f} physics steps/s  {rates[m] / raw:5.2f}x raw", flush=True)
+            print(f"    (b) / (a') = {rates[methods[2]] / rates[methods[1]]:.2f}x", flush=True)
+            del methods
+    for n in args.sizes:
+        ours = Ours(n, 0.02, 1.0, reward=True)
+        for make in (TorchRLParallel, GymAsync):
+            other = make(n, 0.02)
+            rates = measure([ours, other], args.rounds)
+            other.close()
+            versus.append((n, other.name, rates[ours] * n, rates[other] * n))
+            print(f"N={n:4d} {ours.name}: {rates[ours] * n:9.0f} env-steps/s; {other.name}: "
+                  f"{rates[other] * n:9.0f} env-steps/s; ratio {rates[ours] / rates[other]:.2f}x", flush=True)
+
+    table = ["| control period (s) | N | method | env steps/s | physics steps/s | vs (a) raw |", "|---" * 6 + "|"]
+    table += [f"| {p} | {n} | {name} | {s:,.0f} | {ps:,.0f} | {r:.2f}x |" for p, n, name, s, ps, r in rows]
+    limits = []
+    for p in (0.02, 0.1):
+        for n in args.sizes:
+            get = {name: s for pp, nn, name, s, _, _ in rows if nn == n and pp == p}
+            random_ratio = get["(b) QuadrupedEnv, random actions"] / get[RawRandom.name]
+            still_ratio = get["(b0) QuadrupedEnv, action 0"] / get[Raw.name]
+            limits.append(f"| {p} | {n} | {random_ratio:.2f}x | {still_ratio:.2f}x |")
+    limits = ["| control period (s) | N | (b) / (a') | (b0) / (a) |", "|---|---|---|---|"] + limits
+    others = ["| N | (b+r) QuadrupedEnv + reward | alternative | its env steps/s | (b+r) / alternative |"]
+    others.append("|---" * 5 + "|")
+    others += [f"| {n} | {ours:,.0f} | {name} | {other:,.0f} | {ours / other:.2f}x |"
+               for n, name, ours, other in versus]
+    if not args.no_write:
+        write_section(
+            "env_throughput",
+            f"Machine: {os.cpu_count()} cores, MuJoCo {mujoco.__version__}, torch {torch.__version__}; physics "
+            f"timestep 0.005 s (4 substeps per 0.02 s, 20 per 0.1 s). Steps/s count env steps (N per batch step).\n\n"
+            + "\n".join(table)
+            + "\n\nThe env against the limit in its own physics regime:\n\n"
+            + "\n".join(limits)
+            + "\n\nAgainst the alternatives, same work per env step (0.02 s):\n\n"
+            + "\n".join(others),
+        )
+
+
+if __name__ == "__main__":
+    main()
