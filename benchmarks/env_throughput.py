@@ -2,9 +2,11 @@
 
 In one run, for N in {1, 16, 64, 256} envs, at the default control period (0.02 s) and at the
 paper's (0.1 s):
-  (a) raw ``mujoco.batch.Batch`` stepping of the same model with constant controls: the limit;
-  (a') raw ``Batch`` fed the same random position targets as (b), without resets: the limit in
-       the physics regime of (b) (robots flailing and falling make more contacts than standing);
+  (a) raw ``mujoco.batch.Batch`` stepping of the same model with constant controls (the standing
+      targets), restarted from the env's reset state every 400 steps: the limit;
+  (a') raw ``Batch`` fed the same random position targets as (b), restarted likewise: nearer the
+       physics regime of (b) (flailing robots make more contacts than standing ones; (b) also
+       resets each robot when it falls, a settling transient (a') does not pay);
   (b) QuadrupedEnv with random actions (uniform in [-1, 1]), auto-resetting fallen robots;
   (b0) QuadrupedEnv with action 0 (the physics regime of (a): isolates the env's overhead);
 and, at 0.02 s, against what a user would otherwise write, all doing the same work per env step
@@ -48,19 +50,28 @@ class Raw:
     name = "(a) raw mujoco.batch"
 
     def __init__(self, n, period):
-        # a Batch of the same model on all cores, started from the same (noisy) reset as the env's
+        # A Batch of the same model on all cores, from the same noisy reset as the env's, restored
+        # every 400 steps as the env's episodes restart: settling after a reset costs the solver
+        # more than standing at rest, so a batch that never resets would not be the same work.
         env = QuadrupedEnv(n, seed=0, control_period=period)
         env.reset()
-        self.substeps = env.sim.substeps
+        self.substeps, self.episode_steps, self.t = env.sim.substeps, env.episode_steps, 0
         self.batch = Batch(env.quadruped.mj, n, os.cpu_count())
-        self.batch.bind("qpos")[:] = env.sim.qpos
-        self.batch.bind("qvel")[:] = env.sim.qvel
+        self.start = (env.sim.qpos.copy(), env.sim.qvel.copy())
+        self.qpos, self.qvel = self.batch.bind("qpos"), self.batch.bind("qvel")
         self.batch.bind("ctrl")[:] = env.quadruped.mj.key_ctrl[env.quadruped.keyframe]
+        self.restart()
+
+    def restart(self):
+        self.qpos[:], self.qvel[:] = self.start
         self.batch.forward()
 
     def run(self, steps):
         for _ in range(steps):
             self.batch.step(nstep=self.substeps)
+            self.t += 1
+            if self.t % self.episode_steps == 0:
+                self.restart()
 
 
 def random_actions(n):
@@ -81,6 +92,9 @@ class RawRandom(Raw):
         for t in range(steps):
             self.ctrl[:] = self.targets[t % 64]
             self.batch.step(nstep=self.substeps)
+            self.t += 1
+            if self.t % self.episode_steps == 0:
+                self.restart()
 
 
 class Ours:

@@ -75,12 +75,11 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
             done = nxt["done"].float()
             alive = (done.cumsum(1) - done) == 0  # no episode ended before this step
             k = chunk.shape[0]
-            per_env = lambda x: ((x * alive).sum(1) / steps)[:k].cpu()  # noqa: E731
             results.append(
                 TensorDict(
                     command=chunk,
-                    velocity=per_env(nxt["velocity"]),
-                    positive=per_env(nxt["reward_terms", "positive"]),
+                    velocity=((nxt["velocity"] * alive).sum(1) / steps)[:k].cpu(),
+                    positive=((nxt["reward_terms", "positive"] * alive).sum(1) / steps)[:k].cpu(),
                     fell=(nxt["terminated"] & alive).any(1)[:k].cpu(),
                     batch_size=[k],
                 )

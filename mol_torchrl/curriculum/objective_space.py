@@ -20,7 +20,7 @@ from mol_torchrl.curriculum.command_space import CommandSpace
 
 
 def simplex_vertices(dim: int) -> torch.Tensor:
-    """The ``dim + 1`` vertices [dim + 1, dim] of a regular simplex inscribed in the unit sphere of R^dim."""
+    """The ``dim + 1`` vertices [dim + 1, dim] (float64) of a regular simplex inscribed in the unit sphere of R^dim."""
     if dim < 1:
         raise ValueError(f"dim={dim}: expected at least 1.")
     # the standard basis of R^(dim+1) is a regular simplex; centre it and express it in an
@@ -28,7 +28,7 @@ def simplex_vertices(dim: int) -> torch.Tensor:
     centred = torch.eye(dim + 1, dtype=torch.float64) - 1.0 / (dim + 1)
     basis = torch.linalg.svd(centred).Vh[:dim]  # [dim, dim+1], rows span the hyperplane
     vertices = centred @ basis.T
-    return (vertices / vertices.norm(dim=-1, keepdim=True)).float()
+    return vertices / vertices.norm(dim=-1, keepdim=True)
 
 
 class ObjectiveSpace:
@@ -40,7 +40,8 @@ class ObjectiveSpace:
     """
 
     def __init__(self, dim: int = 3, space: CommandSpace | None = None):
-        self.space = space or CommandSpace(low=(-1.0,) * dim, high=(1.0,) * dim, names=tuple(f"c{k}" for k in range(dim)))
+        names = tuple(f"c{k}" for k in range(dim))
+        self.space = space or CommandSpace(low=(-1.0,) * dim, high=(1.0,) * dim, names=names)
         if self.space.dim != dim:
             raise ValueError(f"dim={dim} but the command space has {self.space.dim} dimensions.")
         self.dim = dim
@@ -53,15 +54,15 @@ class ObjectiveSpace:
 
     def project(self, velocity: torch.Tensor) -> torch.Tensor:
         """Achieved velocities [..., dim] -> points on the unit sphere (zero where undefined)."""
-        p = self.space.normalize(velocity.float())
+        p = self.space.normalize(velocity.double())
         norm = p.norm(dim=-1, keepdim=True)
         return torch.where(norm > 1e-8, p / norm.clamp_min(1e-8), torch.zeros_like(p))
 
     def angles(self, velocity: torch.Tensor) -> torch.Tensor:
         """Angle [..., dim + 1] between each projected velocity and each vertex."""
-        p = self.project(velocity)
-        cos = (p @ self.vertices.to(p.device).T).clamp(-1.0, 1.0)
-        return torch.arccos(cos)  # a zero p gives cos 0: pi/2 to every vertex
+        p = self.project(velocity)  # float64: arccos is ill-conditioned near a vertex
+        cos = (p @ self.vertices.to(p.device, p.dtype).T).clamp(-1.0, 1.0)
+        return torch.arccos(cos).float()  # a zero p gives cos 0: pi/2 to every vertex
 
     def fitness(self, velocity: torch.Tensor, positive_reward: torch.Tensor) -> torch.Tensor:
         """Objectives [..., dim + 1] (to maximise) from achieved velocities and positive rewards [...] or [..., 1]."""

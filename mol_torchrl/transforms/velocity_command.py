@@ -11,7 +11,8 @@ Which command an env gets at a reset, for the envs being reset:
 2. else the ``"command"`` of the reset tensordict, when it carries one: an env that falls
    restarts with its command (collectors pass it back), and a ``ParallelEnv`` (whose workers
    hold their own transform) receives commands this way;
-3. else, at a full reset with ``resample="full_reset"``, a fresh draw for every env;
+3. else, at an explicit full reset (no ``"_reset"`` mask: ``env.reset()``, a collector's
+   ``reset_at_each_iter``) with ``resample="full_reset"``, a fresh draw for every env;
 4. else the command it had (``set_commands`` writes them directly, e.g. once per generation).
 """
 
@@ -66,9 +67,10 @@ class VelocityCommand(Transform):
         space: the command space; commands are validated against it.
 
     Keyword Args:
-        resample: ``"full_reset"`` (default: new commands when every env resets at once, as a
-            collector with ``reset_at_each_iter`` does), ``"episode"`` (new commands at every
-            reset) or ``"never"`` (only ``set_commands`` changes them).
+        resample: ``"full_reset"`` (default: new commands at an explicit ``env.reset()``, as a
+            collector with ``reset_at_each_iter`` does at each batch, never when episodes end),
+            ``"episode"`` (new commands at every reset) or ``"never"`` (only ``set_commands``
+            and the reset tensordict change them).
         reward: bounds and exponent of the tracking reward.
         command_key: where the command goes.
     """
@@ -118,21 +120,21 @@ class VelocityCommand(Transform):
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
         batch = tensordict_reset.batch_size
         n = batch.numel()
-        mask = None
-        if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict.get("_reset").reshape(batch)
-            if mask.all():
-                mask = None
+        # a "_reset" mask means envs whose episode ended (all of them, possibly): they restart with
+        # their commands. Its absence means an explicit full reset, e.g. a new collector batch.
+        mask = tensordict.get("_reset", None) if tensordict is not None else None
+        explicit = mask is None
         if self.commands is None:
             self.commands = self._draw(n).reshape(*batch, self.space.dim)
-        reset = torch.ones(batch, dtype=torch.bool, device=self.commands.device) if mask is None else mask
+        device = self.commands.device
+        reset = torch.ones(batch, dtype=torch.bool, device=device) if explicit else mask.reshape(batch).to(device)
         given = tensordict.get(self.command_key, None) if tensordict is not None else None
         if self.resample == "episode":
             self.commands = torch.where(reset.unsqueeze(-1), self._draw(n).reshape(self.commands.shape), self.commands)
         elif given is not None:
-            given = self.space.validate(given).to(self.commands.device, torch.float32)
+            given = self.space.validate(given).to(device, torch.float32)
             self.commands = torch.where(reset.unsqueeze(-1), given, self.commands)
-        elif mask is None and self.resample == "full_reset":
+        elif explicit and self.resample == "full_reset":
             self.commands = self._draw(n).reshape(self.commands.shape)
         tensordict_reset.set(self.command_key, self.commands.clone())
         self._reset_stats(reset)
