@@ -1,6 +1,58 @@
 """Command curricula: command and objective spaces, operators, NSGA-II, MOEA/D, ADR and Random."""
 
+from mol_torchrl.curriculum.adr import ADRCurriculum
+from mol_torchrl.curriculum.archive import CommandArchive
+from mol_torchrl.curriculum.base import Curriculum
 from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.curriculum.moead import MOEADCurriculum, das_dennis, partitions_for, tchebycheff
+from mol_torchrl.curriculum.nsga2 import NSGA2Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace, simplex_vertices
+from mol_torchrl.curriculum.operators import (
+    PAPER_CROSSOVER,
+    PAPER_MUTATION,
+    PAPER_STRENGTH,
+    Schedule,
+    binary_tournament,
+    gaussian_mutation,
+    make_offspring,
+    reflect_into,
+    uniform_crossover,
+)
+from mol_torchrl.curriculum.pareto import crowding_distance, dominates, fast_non_dominated_sort, rank_and_crowding
+from mol_torchrl.curriculum.uniform import RandomCurriculum
 
-__all__ = ["CommandSpace", "ObjectiveSpace", "simplex_vertices"]
+CURRICULA = {
+    "nsga2": NSGA2Curriculum,
+    "moead": MOEADCurriculum,
+    "adr": ADRCurriculum,
+    "random": RandomCurriculum,
+}
+
+__all__ = [
+    "ADRCurriculum",
+    "CURRICULA",
+    "CommandArchive",
+    "CommandSpace",
+    "Curriculum",
+    "MOEADCurriculum",
+    "NSGA2Curriculum",
+    "ObjectiveSpace",
+    "PAPER_CROSSOVER",
+    "PAPER_MUTATION",
+    "PAPER_STRENGTH",
+    "RandomCurriculum",
+    "Schedule",
+    "binary_tournament",
+    "crowding_distance",
+    "das_dennis",
+    "dominates",
+    "fast_non_dominated_sort",
+    "gaussian_mutation",
+    "make_offspring",
+    "partitions_for",
+    "rank_and_crowding",
+    "reflect_into",
+    "simplex_vertices",
+    "tchebycheff",
+    "uniform_crossover",
+]

@@ -1,0 +1,147 @@
+"""The interface every command curriculum shares: ask / tell over TensorDict populations.
+
+    curriculum = NSGA2Curriculum(CommandSpace(), population_size=50, seed=0)
+    for generation in range(...):
+        population = curriculum.ask()                 # TensorDict [n]: "command" [n, 3], ...
+        ...train on population["command"], measure...
+        population["objectives"] = objective_space.fitness(achieved_velocity, positive_reward)
+        curriculum.tell(population)                   # fitness of the asked commands
+
+``ask`` is idempotent until ``tell``; ``tell`` takes the asked population with ``"objectives"``
+[n, m] (maximised; m = 4 for 3-D commands) and, where an algorithm needs it, ``"positive"`` [n]
+(ADR) or ``"velocity"``. ``population()`` is the algorithm's current set (for metrics), and
+``state_dict()``/``load_state_dict()`` make a curriculum resumable mid-run: a restored curriculum
+gives the same next ``ask()``.
+"""
+
+from __future__ import annotations
+
+import abc
+
+import torch
+from tensordict import TensorDict
+
+from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.curriculum.pareto import check_objectives
+
+
+class Curriculum(abc.ABC):
+    """Base class: population size, command space, generator, device, generation counter.
+
+    Args:
+        space: the command space (any box: the algorithms are generic over decision vectors).
+        population_size: commands per generation (> 0).
+        num_objectives: objectives per command (d + 1 for the objective space of Algorithm 1).
+        seed: seed of the curriculum's own CPU ``torch.Generator``.
+        device: where the population's tensors live.
+    """
+
+    def __init__(
+        self,
+        space: CommandSpace | None = None,
+        population_size: int = 50,
+        *,
+        num_objectives: int = 4,
+        seed: int | None = None,
+        device: torch.device | str = "cpu",
+    ):
+        if isinstance(population_size, bool) or not isinstance(population_size, int) or population_size <= 0:
+            raise ValueError(f"population_size={population_size!r}: expected a positive integer.")
+        if num_objectives < 1:
+            raise ValueError(f"num_objectives={num_objectives}: expected at least 1.")
+        self.space = space or CommandSpace()
+        self.population_size = population_size
+        self.num_objectives = num_objectives
+        self.device = torch.device(device)
+        self.generator = torch.Generator()
+        self.generator.manual_seed(seed if seed is not None else int(torch.randint(2**62, ()).item()))
+        self.generation = 0
+        self._asked: TensorDict | None = None
+
+    # ---------------------------------------------------------------- the interface
+    def ask(self) -> TensorDict:
+        """The population [n] to simulate next (the same one until ``tell``)."""
+        if self._asked is None:
+            commands = self._ask().to(self.device)
+            self._asked = TensorDict(
+                command=commands,
+                generation=torch.full((commands.shape[0],), self.generation, device=self.device),
+                batch_size=[commands.shape[0]],
+                device=self.device,
+            )
+            self._annotate(self._asked)
+        return self._asked.clone()
+
+    def tell(self, population: TensorDict) -> None:
+        """Take the measured fitness (``"objectives"`` [n, m]) of the population ``ask`` gave."""
+        if self._asked is None:
+            raise RuntimeError("tell() before ask(): there is no population to take fitness for.")
+        n = self._asked.shape[0]
+        if population.batch_size != (n,):
+            raise ValueError(f"tell() got a population of batch size {tuple(population.batch_size)}; expected ({n},).")
+        if "objectives" not in population.keys():
+            raise ValueError("tell() needs the population's 'objectives' [n, m].")
+        objectives = check_objectives(population.get("objectives").to(self.device).float())
+        if objectives.shape != (n, self.num_objectives):
+            raise ValueError(f"objectives have shape {tuple(objectives.shape)}; expected ({n}, {self.num_objectives}).")
+        told = self._asked.clone()
+        for key in population.keys():
+            if key not in told.keys():
+                told.set(key, population.get(key).to(self.device))
+        told.set("objectives", objectives)
+        self._tell(told)
+        self._asked = None
+        self.generation += 1
+
+    @abc.abstractmethod
+    def population(self) -> TensorDict:
+        """The algorithm's current population, with ``"command"`` and ``"objectives"`` once told."""
+
+    # ---------------------------------------------------------------- for subclasses
+    @abc.abstractmethod
+    def _ask(self) -> torch.Tensor:
+        """New commands [n, d] for this generation."""
+
+    @abc.abstractmethod
+    def _tell(self, told: TensorDict) -> None:
+        """Update from the asked population with its (validated) objectives."""
+
+    def _annotate(self, asked: TensorDict) -> None:
+        """Add algorithm-specific entries to a freshly asked population."""
+
+    def _state(self) -> dict:
+        return {}
+
+    def _load_state(self, state: dict) -> None:
+        pass
+
+    # ---------------------------------------------------------------- checkpointing
+    def state_dict(self) -> dict:
+        return {
+            "generation": self.generation,
+            "generator": self.generator.get_state(),
+            "asked": None if self._asked is None else self._asked.cpu().to_dict(),
+            **self._state(),
+        }
+
+    def load_state_dict(self, state: dict) -> None:
+        self.generation = int(state["generation"])
+        self.generator.set_state(state["generator"])
+        asked = state["asked"]
+        self._asked = None if asked is None else TensorDict(asked, batch_size=[len(asked["command"])]).to(self.device)
+        self._load_state(state)
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}(population_size={self.population_size}, generation={self.generation})"
+
+
+def td_or_none(data: dict | None, device) -> TensorDict | None:
+    """A state_dict's population back as a TensorDict on ``device``."""
+    if data is None:
+        return None
+    n = len(next(iter(data.values())))
+    return TensorDict(data, batch_size=[n]).to(device)
+
+
+def to_state(td: TensorDict | None) -> dict | None:
+    return None if td is None else td.cpu().to_dict()

@@ -1,0 +1,105 @@
+"""NSGA-II over command populations (Deb et al. 2002), as the paper's MOL curriculum.
+
+Each generation: binary tournaments on the parents (rank, then crowding) pick parent pairs;
+probabilistic uniform crossover and binomial Gaussian mutation (the paper's schedules) make n
+offspring, reflected into the command space; the offspring are simulated; parents and offspring
+together go through rank-and-crowding survival, which keeps n.
+
+Stale fitness (a decision): a surviving parent keeps the fitness it was measured with, under an
+older policy; its ``age`` (generations since it was simulated) is kept in the population. We keep
+rather than re-evaluate (re-simulating parents would cost a rollout per generation) or discount
+by age (one more hyperparameter): while the policy improves, stale fitness underestimates, so
+fresh offspring displace stale parents by themselves; a parent that keeps winning does so against
+newly measured competitors.
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict
+
+from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
+from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.curriculum.operators import (
+    PAPER_CROSSOVER,
+    PAPER_MUTATION,
+    PAPER_STRENGTH,
+    Schedule,
+    binary_tournament,
+    make_offspring,
+)
+from mol_torchrl.curriculum.pareto import rank_and_crowding
+
+
+class NSGA2Curriculum(Curriculum):
+    """NSGA-II with the paper's operators and schedules.
+
+    Args:
+        space, population_size, num_objectives, seed, device: see :class:`Curriculum`.
+        crossover, mutation, strength: schedules of the crossover probability, per-gene mutation
+            probability and mutation strength (relative to the space's half range).
+        backend: Pareto ranking backend (see :func:`~mol_torchrl.curriculum.fast_non_dominated_sort`).
+    """
+
+    def __init__(
+        self,
+        space: CommandSpace | None = None,
+        population_size: int = 50,
+        *,
+        num_objectives: int = 4,
+        crossover: Schedule = PAPER_CROSSOVER,
+        mutation: Schedule = PAPER_MUTATION,
+        strength: Schedule = PAPER_STRENGTH,
+        backend: str = "auto",
+        seed: int | None = None,
+        device: torch.device | str = "cpu",
+    ):
+        super().__init__(space, population_size, num_objectives=num_objectives, seed=seed, device=device)
+        self.crossover, self.mutation, self.strength = crossover, mutation, strength
+        self.backend = backend
+        self.parents: TensorDict | None = None
+
+    def _ask(self) -> torch.Tensor:
+        n = self.population_size
+        if self.parents is None:
+            return self.space.sample(n, generator=self.generator)
+        pairs = math.ceil(n / 2)
+        winners = binary_tournament(self.parents["rank"], self.parents["crowding"], 2 * pairs, self.generator)
+        command = self.parents["command"]
+        g = self.generation
+        children = make_offspring(
+            command[winners[:pairs]],
+            command[winners[pairs:]],
+            self.space,
+            self.generator,
+            crossover=self.crossover(g),
+            mutation=self.mutation(g),
+            strength=self.strength(g),
+        )
+        return children[:n]
+
+    def _tell(self, told: TensorDict) -> None:
+        offspring = told.select("command", "objectives", "generation")
+        offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
+        if self.parents is None:
+            pool = offspring
+        else:
+            parents = self.parents.select("command", "objectives", "generation", "age")
+            parents["age"] = parents["age"] + 1
+            pool = torch.cat((parents, offspring))
+        keep, rank, crowding = rank_and_crowding(
+            pool["objectives"], self.population_size, self.generator, backend=self.backend
+        )
+        self.parents = pool[keep].clone()
+        self.parents["rank"], self.parents["crowding"] = rank[keep], crowding[keep].float()
+
+    def population(self) -> TensorDict:
+        return self.parents.clone() if self.parents is not None else self.ask()
+
+    def _state(self) -> dict:
+        return {"parents": to_state(self.parents)}
+
+    def _load_state(self, state: dict) -> None:
+        self.parents = td_or_none(state["parents"], self.device)
