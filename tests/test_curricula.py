@@ -210,7 +210,9 @@ def test_adr_bounds_move_after_m_boundary_episodes():
 
     pop = tell_all(2.0)  # good everywhere: bounds whose buffers filled widen
     widened = (c.high > 0.2 + 1e-6) | (c.low < -0.2 - 1e-6)
-    counts = torch.stack([((pop["boundary_dim"] == k) & (pop["boundary_side"] == s)).sum() for k in range(3) for s in (0, 1)])
+    counts = torch.stack(
+        [((pop["boundary_dim"] == k) & (pop["boundary_side"] == s)).sum() for k in range(3) for s in (0, 1)]
+    )
     assert widened.any() and counts.max() >= 10
     for _ in range(100):
         tell_all(2.0)

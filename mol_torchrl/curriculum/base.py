@@ -106,14 +106,14 @@ class Curriculum(abc.ABC):
     def _tell(self, told: TensorDict) -> None:
         """Update from the asked population with its (validated) objectives."""
 
-    def _annotate(self, asked: TensorDict) -> None:
+    def _annotate(self, asked: TensorDict) -> None:  # noqa: B027 (optional hook)
         """Add algorithm-specific entries to a freshly asked population."""
 
     def _state(self) -> dict:
         return {}
 
-    def _load_state(self, state: dict) -> None:
-        pass
+    def _load_state(self, state: dict) -> None:  # noqa: B027 (optional hook)
+        """Restore what ``_state`` saved."""
 
     # ---------------------------------------------------------------- checkpointing
     def state_dict(self) -> dict:

@@ -63,7 +63,8 @@ def binary_tournament(
     a = torch.randint(n, (n_select,), generator=generator).to(rank.device)
     b = torch.randint(n, (n_select,), generator=generator).to(rank.device)
     coin = _rand((n_select,), generator, rank.device) < 0.5
-    a_wins = (rank[a] < rank[b]) | ((rank[a] == rank[b]) & ((crowding[a] > crowding[b]) | ((crowding[a] == crowding[b]) & coin)))
+    same_rank, same_crowding = rank[a] == rank[b], crowding[a] == crowding[b]
+    a_wins = (rank[a] < rank[b]) | (same_rank & ((crowding[a] > crowding[b]) | (same_crowding & coin)))
     return torch.where(a_wins, a, b)
 
 
