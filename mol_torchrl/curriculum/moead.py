@@ -49,6 +49,21 @@ def partitions_for(population_size: int, num_objectives: int) -> int:
     return min(counts, key=lambda h: (abs(counts[h] - population_size), h))
 
 
+def nearest_weights(weights: torch.Tensor, k: int, chunk: int = 1024) -> torch.Tensor:
+    """Indices [n, k] of each weight's k nearest weights (itself first), a chunk of rows at a time."""
+    rows = [torch.cdist(weights[s : s + chunk], weights).topk(k, largest=False, sorted=True).indices
+            for s in range(0, weights.shape[0], chunk)]
+    return torch.cat(rows)
+
+
+def two_distinct(rows: int, pool: int, generator: torch.Generator) -> torch.Tensor:
+    """[rows, 2] pairs of distinct indices drawn uniformly from range(pool) (pool >= 2)."""
+    first = torch.randint(pool, (rows,), generator=generator)
+    second = torch.randint(pool - 1, (rows,), generator=generator)
+    second = second + (second >= first).long()  # skip the first: uniform over the others
+    return torch.stack((first, second), dim=1)
+
+
 def tchebycheff(objectives: torch.Tensor, weights: torch.Tensor, ideal: torch.Tensor) -> torch.Tensor:
     """g(f | w, z) = max_k w_k |z_k - f_k| for broadcastable [..., m] inputs (smaller is better)."""
     return (weights * (ideal - objectives).abs()).amax(-1)
@@ -91,8 +106,7 @@ class MOEADCurriculum(Curriculum):
             raise ValueError(f"neighbors={neighbors}: expected at least 1.")
         self.weights = weights.float().to(self.device)
         self.num_neighbors = min(neighbors, self.population_size)
-        distances = torch.cdist(weights, weights)
-        self.neighbors = torch.argsort(distances, dim=1, stable=True)[:, : self.num_neighbors].to(self.device)
+        self.neighbors = nearest_weights(weights, self.num_neighbors).to(self.device)
         self.prob_neighbor_mating = prob_neighbor_mating
         self.crossover, self.mutation, self.strength = crossover, mutation, strength
         self.solutions: TensorDict | None = None  # one per subproblem
@@ -104,9 +118,8 @@ class MOEADCurriculum(Curriculum):
             return self.space.sample(n, generator=self.generator)
         t = self.num_neighbors
         # two distinct parents per subproblem: from its neighbourhood, or from everyone
-        pick = torch.rand(n, t, generator=self.generator).argsort(dim=1)[:, :2].to(self.device)
-        local = torch.gather(self.neighbors, 1, pick)
-        anywhere = torch.rand(n, n, generator=self.generator).argsort(dim=1)[:, :2].to(self.device)
+        local = torch.gather(self.neighbors, 1, two_distinct(n, t, self.generator).to(self.device))
+        anywhere = two_distinct(n, n, self.generator).to(self.device)
         within = (torch.rand(n, 1, generator=self.generator) < self.prob_neighbor_mating).to(self.device)
         parents = torch.where(within, local, anywhere) if t >= 2 else anywhere
         command = self.solutions["command"]
