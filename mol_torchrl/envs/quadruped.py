@@ -201,3 +201,10 @@ class QuadrupedEnv(EnvBase):
 
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)
+
+    def rng_state(self) -> dict:
+        """The reset-noise generator's state (for checkpoints)."""
+        return self._rng.bit_generator.state
+
+    def set_rng_state(self, state: dict) -> None:
+        self._rng.bit_generator.state = state

@@ -1,0 +1,124 @@
+"""The collector-level curriculum: a TorchRL ``Collector`` whose every rollout simulates the
+curriculum's current population, one command per env for a whole simulation.
+
+A generation is R rollouts of the same n commands (n envs, ``frames_per_batch = n x T`` with T
+the episode length: one simulation per env per rollout; each rollout starts from a fresh reset,
+and an env that falls restarts with its command). After the generation's last rollout, each
+command's mean achieved velocity and mean positive reward over that rollout become its fitness
+(Algorithm 1, via :class:`ObjectiveSpace`) and go to ``curriculum.tell``; ``ask`` then gives the
+next generation.
+
+    collector = CurriculumCollector(env, policy, NSGA2Curriculum(space, 50), rollouts_per_generation=6)
+    for rollout in collector:               # one Rollout per collector batch
+        train(rollout.batch)                # [n, T]
+        if rollout.last_of_generation:
+            log(rollout.fitness)            # the told population, with its objectives
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.collectors import Collector
+from torchrl.envs import TransformedEnv
+
+from mol_torchrl.curriculum.base import Curriculum
+from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+from mol_torchrl.metrics import _velocity_command
+
+
+@dataclass
+class Rollout:
+    """One collector batch and where it stands in the curriculum."""
+
+    batch: TensorDictBase  # [n, T]
+    generation: int
+    index: int  # 0 .. R - 1 within the generation
+    population: TensorDict  # the commands simulated (as asked)
+    fitness: TensorDict | None = None  # the told population, after the generation's last rollout
+
+    @property
+    def last_of_generation(self) -> bool:
+        return self.fitness is not None
+
+
+def rollout_fitness(batch: TensorDictBase, objective_space: ObjectiveSpace) -> dict[str, torch.Tensor]:
+    """Per env of a [n, T] batch: mean achieved velocity, mean positive reward, objectives."""
+    velocity = batch["next", "velocity"].mean(-2)
+    positive = batch["next", "reward_terms", "positive"].mean(-2).squeeze(-1)
+    return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive)}
+
+
+class CurriculumCollector:
+    """Drives a TorchRL Collector generation by generation from a curriculum.
+
+    Args:
+        env: a batched ``TransformedEnv`` holding a :class:`~mol_torchrl.transforms.VelocityCommand`;
+            its batch size must equal the curriculum's population size.
+        policy: the collection policy.
+        curriculum: any :class:`Curriculum`.
+        objective_space: maps achieved velocities and positive rewards to objectives
+            (default: Algorithm 1's for the curriculum's command space).
+        rollouts_per_generation: R.
+        total_rollouts: stop after this many rollouts (None: never).
+        start_rollout: rollouts already done (when resuming at a generation boundary).
+        collector_kwargs: passed to ``Collector`` (``exploration_type``, devices, ...).
+    """
+
+    def __init__(
+        self,
+        env: TransformedEnv,
+        policy,
+        curriculum: Curriculum,
+        *,
+        objective_space: ObjectiveSpace | None = None,
+        rollouts_per_generation: int = 6,
+        total_rollouts: int | None = None,
+        start_rollout: int = 0,
+        **collector_kwargs,
+    ):
+        if rollouts_per_generation < 1:
+            raise ValueError(f"rollouts_per_generation={rollouts_per_generation}: expected at least 1.")
+        self.transform = _velocity_command(env)
+        self.transform.resample = "never"  # commands change only between generations, here
+        num_envs = env.batch_size.numel()
+        if num_envs != curriculum.population_size:
+            raise ValueError(
+                f"The env runs {num_envs} simulations but {type(curriculum).__name__} has a population of "
+                f"{curriculum.population_size}: make them equal (one command per env)."
+            )
+        self.env, self.curriculum = env, curriculum
+        self.objective_space = objective_space or ObjectiveSpace(curriculum.space.dim, curriculum.space)
+        self.rollouts_per_generation = rollouts_per_generation
+        self.total_rollouts = total_rollouts
+        self.rollouts_done = start_rollout
+        steps = env.base_env.episode_steps
+        self.collector = Collector(
+            env, policy, frames_per_batch=num_envs * steps, total_frames=-1, reset_at_each_iter=True,
+            **collector_kwargs,
+        )
+
+    def __iter__(self) -> Iterator[Rollout]:
+        batches = iter(self.collector)
+        while self.total_rollouts is None or self.rollouts_done < self.total_rollouts:
+            index = self.rollouts_done % self.rollouts_per_generation
+            population = self.curriculum.ask()
+            if index == 0 or self.transform.commands is None:
+                self.transform.set_commands(population["command"].reshape(*self.env.batch_size, -1))
+            batch = next(batches)
+            self.rollouts_done += 1
+            fitness = None
+            if index == self.rollouts_per_generation - 1:
+                measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space)
+                fitness = population.clone().update(measured)
+                generation = self.curriculum.generation
+                self.curriculum.tell(fitness)
+            else:
+                generation = self.curriculum.generation
+            yield Rollout(batch, generation, index, population, fitness)
+
+    def shutdown(self) -> None:
+        self.collector.shutdown()

@@ -1,0 +1,41 @@
+"""PNG figures a researcher would rather look at than read: reward curves and populations."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import torch  # noqa: E402
+
+
+def plot_reward_curve(rewards, envs_per_rollout: int, path: str | Path, title: str = "") -> None:
+    """Mean reward per step of each rollout, against simulations done."""
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=120)
+    x = [(i + 1) * envs_per_rollout for i in range(len(rewards))]
+    ax.plot(x, rewards, lw=1.2)
+    ax.set_xlabel("simulations")
+    ax.set_ylabel("mean reward per step")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: str | Path, title: str = "") -> None:
+    """The population in command space (vx, vy, yaw rate), coloured by Pareto rank."""
+    fig = plt.figure(figsize=(5, 4.5), dpi=120)
+    ax = fig.add_subplot(projection="3d")
+    c = commands.detach().cpu()
+    colour = ranks.detach().cpu().float() if ranks is not None else None
+    points = ax.scatter(c[:, 0], c[:, 1], c[:, 2], c=colour, cmap="viridis_r", s=18, depthshade=False)
+    if colour is not None:
+        fig.colorbar(points, ax=ax, shrink=0.6, label="Pareto rank")
+    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

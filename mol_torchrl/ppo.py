@@ -1,0 +1,181 @@
+"""PPO as the paper sets it up, from TorchRL modules: actor, critic, ``ClipPPOLoss`` and the
+advantage estimators (TorchRL's GAE, and the paper's n-step return).
+
+The paper's networks are three fully connected layers, 88-128-128-12 for the actor (a mean; the
+exploration noise is a fixed std of 0.5) and 88-64-64-1 for the critic (29 184 and 9 792 weights
+without biases). Ours take our observation: the 45 proprioceptive features and the 3-D command,
+normalised by running statistics shared by actor and critic. The std is learned, state
+independent, from 0.5 by default (``std="learned"``), or the paper's fixed 0.5 (``std="fixed"``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
+from torch import nn
+from torchrl.data import Bounded
+from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
+from torchrl.objectives import ClipPPOLoss
+from torchrl.objectives.value import GAE
+
+POLICY_KEYS = ("observation", "command")
+
+
+class RunningNorm(nn.Module):
+    """Normalises the concatenated policy inputs with running mean and variance (buffers, so they
+    are checkpointed with the policy). Updated explicitly from collected batches, never inside a
+    forward pass, so evaluation and collection stay pure."""
+
+    def __init__(self, size: int, clip: float = 10.0, eps: float = 1e-8):
+        super().__init__()
+        self.register_buffer("mean", torch.zeros(size))
+        self.register_buffer("var", torch.ones(size))
+        self.register_buffer("count", torch.tensor(0.0))
+        self.clip, self.eps = clip, eps
+
+    @torch.no_grad()
+    def update(self, x: torch.Tensor) -> None:
+        # in place: TorchRL's loss modules hold these very buffer tensors (functional parameters),
+        # so reassigning them would leave the loss normalising with stale statistics
+        x = x.reshape(-1, x.shape[-1]).float()
+        n, mean, var = x.shape[0], x.mean(0), x.var(0, unbiased=False)
+        total = self.count + n
+        delta = mean - self.mean
+        self.var.copy_((self.var * self.count + var * n + delta.pow(2) * self.count * n / total) / total)
+        self.mean.add_(delta * n / total)
+        self.count.copy_(total)
+
+    def forward(self, *inputs: torch.Tensor) -> torch.Tensor:
+        x = torch.cat(inputs, dim=-1)
+        return ((x - self.mean) / torch.sqrt(self.var + self.eps)).clamp(-self.clip, self.clip)
+
+
+class FixedNormalScale(nn.Module):
+    """The paper's exploration: a fixed std, the same for every action and state."""
+
+    def __init__(self, std: float):
+        super().__init__()
+        self.std = std
+
+    def forward(self, loc: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return loc, torch.full_like(loc, self.std)
+
+
+class NormalizedMLP(nn.Module):
+    """RunningNorm (shared) -> MLP, with the policy inputs as separate arguments."""
+
+    def __init__(self, norm: RunningNorm, mlp: nn.Module, head: nn.Module | None = None):
+        super().__init__()
+        self.norm, self.mlp, self.head = norm, mlp, head
+
+    def forward(self, *inputs):
+        out = self.mlp(self.norm(*inputs))
+        return self.head(out) if self.head is not None else out
+
+
+def make_actor_critic(
+    action_spec: Bounded,
+    observation_dim: int,
+    command_dim: int = 3,
+    *,
+    actor_cells: Sequence[int] = (128, 128),
+    critic_cells: Sequence[int] = (64, 64),
+    std: str = "learned",
+    init_std: float = 0.5,
+    device: torch.device | str = "cpu",
+) -> tuple[ProbabilisticActor, ValueOperator, RunningNorm]:
+    """The actor (Gaussian around an MLP mean), the critic, and their shared input normaliser."""
+    if std not in ("learned", "fixed"):
+        raise ValueError(f"std={std!r}; expected 'learned' or 'fixed'.")
+    if init_std <= 0:
+        raise ValueError(f"init_std={init_std}: expected > 0.")
+    in_features = observation_dim + command_dim
+    action_dim = action_spec.shape[-1]
+    norm = RunningNorm(in_features).to(device)
+    scale = (
+        AddStateIndependentNormalScale(action_dim, scale_mapping="exp", init_value=math.log(init_std), device=device)
+        if std == "learned"
+        else FixedNormalScale(init_std)
+    )
+    actor_mlp = MLP(in_features, action_dim, num_cells=list(actor_cells), activation_class=nn.ELU, device=device)
+    actor_module = TensorDictModule(
+        NormalizedMLP(norm, actor_mlp, scale), in_keys=list(POLICY_KEYS), out_keys=["loc", "scale"]
+    )
+    actor = ProbabilisticActor(
+        actor_module,
+        in_keys=["loc", "scale"],
+        distribution_class=IndependentNormal,
+        return_log_prob=True,
+        spec=action_spec,
+    )
+    critic_mlp = MLP(in_features, 1, num_cells=list(critic_cells), activation_class=nn.ELU, device=device)
+    critic = ValueOperator(NormalizedMLP(norm, critic_mlp), in_keys=list(POLICY_KEYS))
+    return actor, critic, norm
+
+
+class NStepAdvantage(nn.Module):
+    """The paper's n-step return as an advantage estimator (TorchRL has none built in).
+
+    ``G_t = sum_{k<n} gamma^k r_{t+k} + gamma^n V(s_{t+n})``, cut at the end of an episode (no
+    bootstrap after a termination; the value of the last next-state after a truncation or at
+    the end of the batch). Writes ``"advantage"`` and ``"value_target"`` into a [B, T] batch,
+    as TorchRL's GAE does.
+    """
+
+    def __init__(self, critic: ValueOperator, gamma: float = 0.99, n: int = 4):
+        super().__init__()
+        if n < 1:
+            raise ValueError(f"n={n}: expected at least 1.")
+        self.critic, self.gamma, self.n = critic, gamma, n
+
+    @torch.no_grad()
+    def forward(self, batch: TensorDictBase) -> TensorDictBase:
+        value = self.critic(batch.select(*POLICY_KEYS).clone())["state_value"]
+        next_value = self.critic(batch["next"].select(*POLICY_KEYS).clone())["state_value"]
+        reward = batch["next", "reward"]
+        done, terminated = batch["next", "done"], batch["next", "terminated"]
+        steps = batch.shape[-1]
+        target = torch.zeros_like(value)
+        alive = torch.ones_like(value, dtype=torch.bool)
+        discount = 1.0
+        t = torch.arange(steps, device=value.device)
+        for k in range(self.n):
+            idx = (t + k).clamp(max=steps - 1)
+            r, d, term, v = reward[..., idx, :], done[..., idx, :], terminated[..., idx, :], next_value[..., idx, :]
+            target = target + alive * discount * r
+            ends = alive & (d | (t + k >= steps - 1).reshape(-1, 1) | (k == self.n - 1))
+            target = target + ends * discount * self.gamma * v * (~term)
+            alive = alive & ~ends
+            discount *= self.gamma
+        batch.set("value_target", target)
+        batch.set("advantage", target - value)
+        batch.set("state_value", value)
+        return batch
+
+
+def make_advantage(kind: str, critic: ValueOperator, gamma: float = 0.99, lmbda: float = 0.95, n: int = 4):
+    """``"gae"`` (TorchRL's GAE) or ``"nstep"`` (the paper's n-step return)."""
+    if kind == "gae":
+        return GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=False)
+    if kind == "nstep":
+        return NStepAdvantage(critic, gamma=gamma, n=n)
+    raise ValueError(f"advantage={kind!r}; expected 'gae' or 'nstep'.")
+
+
+def make_loss(actor: ProbabilisticActor, critic: ValueOperator, *, clip: float = 0.2, entropy_coeff: float = 0.0,
+              critic_coeff: float = 0.5) -> ClipPPOLoss:
+    """TorchRL's clipped PPO loss with the paper's clip of 0.2; advantages come precomputed."""
+    return ClipPPOLoss(
+        actor,
+        critic,
+        clip_epsilon=clip,
+        entropy_bonus=entropy_coeff > 0,
+        entropy_coeff=entropy_coeff,
+        critic_coeff=critic_coeff,
+        loss_critic_type="smooth_l1",
+        normalize_advantage=True,
+    )

@@ -1,0 +1,288 @@
+"""Train a command-following quadruped with PPO and a Multi-Objective Learning curriculum.
+
+    python recipes/ppo_mol.py                                  # the paper's method and settings*
+    python recipes/ppo_mol.py --preset quick --curriculum random --scenario limited
+    python recipes/ppo_mol.py --preset smoke --out runs/smoke  # about a minute
+    python recipes/ppo_mol.py --out runs/x --resume            # continue a killed run
+
+*All the paper's settings (45 000 simulations of 400 steps, lr 3e-4 then 1e-4 from 30 000
+simulations, gamma 0.99, clip 0.2, R = 6 rollouts and U = 2 updates per generation, 50 commands)
+except two that a probe measured not to learn on a comparable robot: a 0.02 s control period and
+a learned exploration std. ``--preset paper`` restores the paper's 0.1 s and fixed std 0.5.
+
+One generation: the curriculum asks n commands; each of the n envs holds one for R rollouts of a
+whole simulation; PPO updates U times after each rollout; the last rollout's per-command results
+become fitness (Algorithm 1) for the curriculum.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import torch
+from tqdm import tqdm
+from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
+from torchrl.envs import TransformedEnv
+from torchrl.record.loggers import CSVLogger
+
+from mol_torchrl.curriculum import CURRICULA, CommandSpace, ObjectiveSpace, fast_non_dominated_sort
+from mol_torchrl.curriculum.collector import CurriculumCollector
+from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
+from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
+from mol_torchrl.plots import plot_population, plot_reward_curve
+from mol_torchrl.ppo import make_actor_critic, make_advantage, make_loss
+from mol_torchrl.transforms import REWARD_TERMS, VelocityCommand
+
+
+@dataclass
+class Config:
+    curriculum: str = "nsga2"  # nsga2 | moead | adr | random
+    scenario: str = "nominal"  # nominal | limited | back | run
+    seed: int = 0
+    num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
+    total_simulations: int = 45_000  # simulations of episode_steps steps, all envs together
+    rollouts_per_generation: int = 6  # R
+    updates_per_rollout: int = 2  # U: PPO epochs over each rollout
+    minibatches: int = 4  # per update
+    episode_steps: int = 400
+    control_period: float = 0.02  # the paper: 0.1
+    std: str = "learned"  # the paper: "fixed"
+    init_std: float = 0.5
+    lr: float = 3e-4
+    lr_late: float = 1e-4
+    lr_drop_at: int = 30_000  # simulations
+    gamma: float = 0.99
+    lmbda: float = 0.95
+    clip: float = 0.2
+    advantage: str = "gae"  # gae | nstep (the paper's n-step return, n = 4)
+    nstep: int = 4
+    entropy_coeff: float = 0.0
+    max_grad_norm: float = 1.0
+    device: str = "cpu"
+    out: str = "runs/ppo_mol"
+    resume: bool = False
+    rerun: str = "off"
+    preset: str | None = None
+
+
+PRESETS = {
+    "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
+                  updates_per_rollout=1, minibatches=2, lr_drop_at=32),
+    "quick": dict(total_simulations=24_000, lr_drop_at=16_000),
+    "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep"),
+}
+
+
+def parse_config(argv: list[str] | None = None) -> Config:
+    """The config from the command line: defaults, then the preset, then explicit flags."""
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    for field in dataclasses.fields(Config):
+        flag = "--" + field.name.replace("_", "-")
+        if field.type == "bool":
+            parser.add_argument(flag, action="store_true", default=None)
+        else:
+            kind = {"int": int, "float": float}.get(field.type, str)
+            parser.add_argument(flag, type=kind, default=None)
+    args = vars(parser.parse_args(argv))
+    values = {}
+    if args["preset"] is not None:
+        if args["preset"] not in PRESETS:
+            parser.error(f"--preset {args['preset']!r}: expected one of {sorted(PRESETS)}.")
+        values.update(PRESETS[args["preset"]])
+    values.update({k: v for k, v in args.items() if v is not None})
+    cfg = Config(**values)
+    try:
+        validate(cfg)
+    except ValueError as err:
+        parser.error(str(err))
+    return cfg
+
+
+def validate(cfg: Config) -> None:
+    """Refuse a bad config before any work, naming the value and what was expected."""
+    checks = [
+        (cfg.curriculum in CURRICULA, f"--curriculum {cfg.curriculum!r}: expected one of {sorted(CURRICULA)}"),
+        (cfg.scenario in SCENARIOS, f"--scenario {cfg.scenario!r}: expected one of {sorted(SCENARIOS)}"),
+        (cfg.total_simulations > 0, f"--total-simulations {cfg.total_simulations}: expected a positive budget"),
+        (cfg.num_envs > 0, f"--num-envs {cfg.num_envs}: expected a positive number"),
+        (cfg.rollouts_per_generation >= 1, f"--rollouts-per-generation {cfg.rollouts_per_generation}: expected >= 1"),
+        (cfg.updates_per_rollout >= 1, f"--updates-per-rollout {cfg.updates_per_rollout}: expected >= 1"),
+        (cfg.minibatches >= 1, f"--minibatches {cfg.minibatches}: expected >= 1"),
+        (cfg.episode_steps >= 2, f"--episode-steps {cfg.episode_steps}: expected >= 2"),
+        (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
+        (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
+        (cfg.rerun == "off", f"--rerun {cfg.rerun!r}: only 'off' is available in this version"),
+        (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
+    ]
+    for ok, message in checks:
+        if not ok:
+            raise ValueError(message + ".")
+
+
+class EnvRNG:
+    """Checkpoint adapter for the env's reset-noise generator."""
+
+    def __init__(self, env: QuadrupedEnv):
+        self.env = env
+
+    def state_dict(self) -> dict:
+        return {"state": json.dumps(self.env.rng_state())}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.env.set_rng_state(json.loads(state["state"]))
+
+
+@dataclass
+class Progress:
+    """The loop's own state: rollouts done and the per-rollout history."""
+
+    rollouts: int = 0
+    history: list = dataclasses.field(default_factory=list)
+
+    def state_dict(self) -> dict:
+        return {"rollouts": self.rollouts, "history": json.dumps(self.history)}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.rollouts, self.history = int(state["rollouts"]), json.loads(state["history"])
+
+
+def make_env(cfg: Config, num_envs: int, seed: int) -> TransformedEnv:
+    base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
+                        episode_steps=cfg.episode_steps, device=cfg.device)
+    return TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never"))
+
+
+def main(argv: list[str] | None = None) -> dict:
+    cfg = parse_config(argv)
+    out = Path(cfg.out)
+    checkpoints = out / "checkpoints"
+    if checkpoints.exists() and any(checkpoints.iterdir()) and not cfg.resume:
+        sys.exit(f"{out} already holds a run; pass --resume to continue it or choose another --out.")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(1)  # MuJoCo's pool owns the cores; the networks are small
+
+    # ---- curriculum, env, policy, loss
+    space = CommandSpace()
+    curriculum = CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device)
+    n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
+    env = make_env(cfg, n, seed=cfg.seed)
+    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
+                                            device=cfg.device)
+    advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
+    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff)
+    optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr)
+    rollouts_total = math.ceil(cfg.total_simulations / n)
+    progress = Progress()
+    logger = CSVLogger(exp_name="logs", log_dir=str(out))
+
+    collector = CurriculumCollector(env, actor, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
+                                    total_rollouts=rollouts_total)
+    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum, collector=collector.collector,
+                            env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(), progress=progress, logger=logger)
+    rotation = CheckpointRotation(checkpoints, keep_last=2)
+    if cfg.resume and rotation.latest() is not None:
+        checkpoint.load(rotation.latest())  # after the collector, whose first reset drew reset noise
+        collector.rollouts_done = progress.rollouts
+        print(f"resumed from {rotation.latest()} at rollout {progress.rollouts}/{rollouts_total}")
+
+    # ---- training
+    bar = tqdm(total=rollouts_total * n, initial=progress.rollouts * n, unit="sim", desc=f"{cfg.curriculum}/{cfg.scenario}")
+    timer = {"collect": 0.0, "ppo": 0.0, "curriculum": 0.0}
+    start = last = time.perf_counter()
+    for rollout in collector:
+        now = time.perf_counter()
+        timer["collect"] += now - last
+        batch = rollout.batch
+        simulations = progress.rollouts * n + n
+        for group in optim.param_groups:
+            group["lr"] = cfg.lr if simulations <= cfg.lr_drop_at else cfg.lr_late
+        norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
+        flat = batch.reshape(-1)
+        losses = []
+        for _ in range(cfg.updates_per_rollout):
+            with torch.no_grad():
+                advantage(batch)
+            flat = batch.reshape(-1)
+            for idx in torch.randperm(flat.shape[0]).chunk(cfg.minibatches):
+                terms = loss_module(flat[idx])
+                total = terms["loss_objective"] + terms["loss_critic"] + terms.get("loss_entropy", 0.0)
+                optim.zero_grad()
+                total.backward()
+                torch.nn.utils.clip_grad_norm_(loss_module.parameters(), cfg.max_grad_norm)
+                optim.step()
+                losses.append({k: float(v.detach()) for k, v in terms.items() if k.startswith("loss")})
+        timer["ppo"] += time.perf_counter() - now
+        # ---- logs
+        nxt = batch["next"]
+        row = {
+            "rollout": progress.rollouts, "generation": rollout.generation, "simulations": simulations,
+            "mean_reward": float(nxt["reward"].mean()),
+            "falls": int(nxt["terminated"].sum()),
+            "std": float(batch["scale"].mean()),
+            **{f"reward/{k}": float(nxt["reward_terms", k].mean()) for k in REWARD_TERMS},
+            **{k: sum(d[k] for d in losses) / len(losses) for k in losses[0]},
+        }
+        if rollout.fitness is not None:
+            fit = rollout.fitness
+            row["population_distance"] = float(mean_distance(fit["command"], fit["velocity"]))
+            row["population_density"] = float(quadrant_density(curriculum.population()["command"], space))
+        progress.rollouts += 1
+        progress.history.append(row)
+        for key, value in row.items():
+            logger.log_scalar(key, value, step=simulations)
+        elapsed = time.perf_counter() - start
+        bar.update(n)
+        bar.set_postfix(gen=rollout.generation, reward=f"{row['mean_reward']:.3f}",
+                        steps_s=f"{(progress.rollouts * n * cfg.episode_steps) / max(elapsed, 1e-9):.0f}")
+        if rollout.last_of_generation:
+            tick = time.perf_counter()
+            rotation.save(checkpoint, step=progress.rollouts)
+            timer["curriculum"] += time.perf_counter() - tick
+        last = time.perf_counter()
+    bar.close()
+    collector.shutdown()
+
+    # ---- evaluation: the deterministic policy, one episode per command
+    eval_env = make_env(cfg, 125, seed=10_000 + cfg.seed)
+    grid = evaluate(actor, eval_env, command_grid(space))
+    population = curriculum.population()
+    pop_eval = evaluate(actor, eval_env, population["command"])
+    rewards = [row["mean_reward"] for row in progress.history]
+    metrics = {
+        "grid_mean_distance": float(grid["distance"].mean()),
+        "standing_still_distance": float(command_grid(space).norm(dim=-1).mean()),
+        "population_mean_distance": float(pop_eval["distance"].mean()),
+        "quadrant_density": float(quadrant_density(population["command"], space)),
+        "grid_falls": int(grid["fell"].sum()),
+        "mean_reward_curve": rewards,
+        "simulations": progress.rollouts * n,
+        "wall_time_s": time.perf_counter() - start,
+        "time_share": {k: v / max(sum(timer.values()), 1e-9) for k, v in timer.items()},
+        "unstable_resets": env.base_env.unstable_total,
+    }
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    plot_reward_curve(rewards, n, out / "reward_curve.png", title=f"{cfg.curriculum} / {cfg.scenario}")
+    ranks = population.get("rank", None)
+    if ranks is None:
+        ranks = fast_non_dominated_sort(population["objectives"]) if "objectives" in population.keys() else None
+    plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum} population")
+
+    print(f"\n{'metric':28s} value")
+    for key in ("grid_mean_distance", "standing_still_distance", "population_mean_distance", "quadrant_density",
+                "grid_falls", "simulations", "wall_time_s"):
+        print(f"{key:28s} {metrics[key]:.4g}" if isinstance(metrics[key], float) else f"{key:28s} {metrics[key]}")
+    print(f"{'time share':28s} " + ", ".join(f"{k} {v:.0%}" for k, v in metrics["time_share"].items()))
+    return metrics
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,116 @@
+"""recipes/ppo_mol.py end to end: smoke runs of every curriculum and scenario, outputs, bad
+configs, and a run killed with SIGKILL mid-generation that resumes to the same result."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import ppo_mol  # noqa: E402
+
+
+def smoke(tmp_path, *args):
+    return ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path), *args])
+
+
+def test_smoke_writes_every_output(tmp_path):
+    metrics = smoke(tmp_path)
+    for name in ("config.json", "metrics.json", "reward_curve.png", "population.png"):
+        assert (tmp_path / name).is_file(), name
+    assert len(list((tmp_path / "checkpoints").iterdir())) >= 1
+    scalars = list((tmp_path / "logs").rglob("*.csv"))
+    assert any(p.stem == "mean_reward" for p in scalars)
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    for key in ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve"):
+        assert key in saved
+    assert saved["simulations"] == 48 and len(saved["mean_reward_curve"]) == 6
+    assert 0 < saved["grid_mean_distance"] < 3 and 0 <= saved["quadrant_density"] <= 1
+    assert metrics["grid_mean_distance"] == saved["grid_mean_distance"]
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert config["preset"] == "smoke" and config["control_period"] == 0.02
+
+
+@pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random"])
+def test_smoke_every_curriculum(tmp_path, curriculum):
+    metrics = smoke(tmp_path, "--curriculum", curriculum)
+    assert metrics["simulations"] >= 48
+
+
+@pytest.mark.parametrize("scenario", ["limited", "back", "run"])
+def test_smoke_every_scenario(tmp_path, scenario):
+    metrics = smoke(tmp_path, "--scenario", scenario)
+    assert metrics["simulations"] == 48
+
+
+def test_paper_preset_settings():
+    cfg = ppo_mol.parse_config(["--preset", "paper"])
+    assert (cfg.control_period, cfg.std, cfg.init_std, cfg.advantage) == (0.1, "fixed", 0.5, "nstep")
+    assert (cfg.total_simulations, cfg.lr, cfg.lr_late, cfg.lr_drop_at, cfg.gamma, cfg.clip) == (
+        45_000, 3e-4, 1e-4, 30_000, 0.99, 0.2)
+    assert (cfg.rollouts_per_generation, cfg.updates_per_rollout, cfg.num_envs, cfg.episode_steps) == (6, 2, 50, 400)
+    default = ppo_mol.parse_config([])
+    assert (default.control_period, default.std) == (0.02, "learned")
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--curriculum", "cmaes"], "--curriculum 'cmaes': expected one of"),
+        (["--total-simulations", "-5"], "--total-simulations -5: expected a positive budget"),
+        (["--rollouts-per-generation", "0"], "--rollouts-per-generation 0: expected >= 1"),
+        (["--updates-per-rollout", "0"], "--updates-per-rollout 0: expected >= 1"),
+        (["--scenario", "uphill"], "--scenario 'uphill'"),
+        (["--preset", "huge"], "--preset 'huge'"),
+    ],
+)
+def test_bad_config_is_refused_before_any_work(args, message, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        ppo_mol.parse_config(args)
+    assert exit_info.value.code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_out_that_is_a_file_is_refused(tmp_path, capsys):
+    path = tmp_path / "a_file"
+    path.write_text("")
+    with pytest.raises(SystemExit):
+        ppo_mol.parse_config(["--out", str(path)])
+    assert "is a file; expected a directory" in capsys.readouterr().err
+
+
+def test_existing_run_needs_resume(tmp_path):
+    smoke(tmp_path)
+    with pytest.raises(SystemExit, match="already holds a run; pass --resume"):
+        smoke(tmp_path)
+
+
+def test_killed_run_resumes_to_the_same_result(tmp_path):
+    args = ["--preset", "smoke", "--episode-steps", "100", "--total-simulations", "64", "--seed", "3"]
+    reference = smoke(tmp_path / "reference", *args[2:])
+
+    killed = tmp_path / "killed"
+    command = [sys.executable, str(ROOT / "recipes" / "ppo_mol.py"), *args, "--out", str(killed)]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (killed / "checkpoints").is_dir() or not any((killed / "checkpoints").iterdir()):
+        if proc.poll() is not None or time.time() > deadline:
+            break
+        time.sleep(0.01)
+    time.sleep(0.2)  # into the next generation
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
+    assert not (killed / "metrics.json").exists()
+
+    resumed = ppo_mol.main([*args, "--out", str(killed), "--resume"])
+    for key in ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations"):
+        assert resumed[key] == reference[key], key
