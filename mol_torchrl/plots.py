@@ -39,3 +39,18 @@ def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: st
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def plot_curves(curves: dict[str, list[float]], path: str | Path, title: str = "", xlabel: str = "rollout") -> None:
+    """Several reward curves on one axis, one per named run."""
+    fig, ax = plt.subplots(figsize=(7, 4), dpi=120)
+    for name, values in curves.items():
+        ax.plot(range(1, len(values) + 1), values, lw=1.2, label=name)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("mean reward per step")
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)

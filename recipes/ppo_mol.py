@@ -38,7 +38,7 @@ from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_population, plot_reward_curve
 from mol_torchrl.ppo import make_actor_critic, make_advantage, make_loss
-from mol_torchrl.transforms import REWARD_TERMS, VelocityCommand
+from mol_torchrl.transforms import REWARD_TERMS, TrackingRewardConfig, VelocityCommand
 
 
 @dataclass
@@ -50,7 +50,7 @@ class Config:
     total_simulations: int = 45_000  # simulations of episode_steps steps, all envs together
     rollouts_per_generation: int = 6  # R
     updates_per_rollout: int = 2  # U: PPO epochs over each rollout
-    minibatches: int = 4  # per update
+    minibatches: int = 16  # per update (ours: the paper does not say; 4 learned far slower)
     episode_steps: int = 400
     control_period: float = 0.02  # the paper: 0.1
     std: str = "learned"  # the paper: "fixed"
@@ -64,6 +64,7 @@ class Config:
     advantage: str = "gae"  # gae | nstep (the paper's n-step return, n = 4)
     nstep: int = 4
     entropy_coeff: float = 0.0
+    reward: str = "paper"  # paper | exp_kernel (the probe's tracking kernel; fitness stays the paper's)
     max_grad_norm: float = 1.0
     device: str = "cpu"
     out: str = "runs/ppo_mol"
@@ -75,7 +76,7 @@ class Config:
 PRESETS = {
     "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
                   updates_per_rollout=1, minibatches=2, lr_drop_at=32),
-    "quick": dict(total_simulations=24_000, lr_drop_at=16_000),
+    "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
     "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep"),
 }
 
@@ -118,6 +119,7 @@ def validate(cfg: Config) -> None:
         (cfg.episode_steps >= 2, f"--episode-steps {cfg.episode_steps}: expected >= 2"),
         (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
         (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
+        (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
         (cfg.rerun == "off", f"--rerun {cfg.rerun!r}: only 'off' is available in this version"),
         (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
     ]
@@ -156,7 +158,8 @@ class Progress:
 def make_env(cfg: Config, num_envs: int, seed: int) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device)
-    return TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never"))
+    reward = TrackingRewardConfig(kind=cfg.reward)
+    return TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
 
 
 def main(argv: list[str] | None = None) -> dict:

@@ -16,6 +16,11 @@ Every feature goes through eq. (1): ``r(v) = (1 - norm(v))^e`` when small is goo
 - Total = positive + negative, floored at 0. Falls end episodes, so a reward that could go negative
   would pay the policy to fall early; with the floor, staying alive never earns less than falling.
 
+``kind="exp_kernel"`` replaces the RL reward's positive part by the exponential tracking kernel
+of legged_gym / MuJoCo Playground, ``exp(-|v_xy - c_xy|^2 / sigma) + 0.5 exp(-(wz - c_wz)^2 /
+sigma)`` (in [0, 1.5]), the reward our learning probe used; the paper's positive part is still
+computed (``positive``) and remains the fitness of Algorithm 1.
+
 Where the angle is undefined:
 - a zero command (``|c| < eps`` after scaling) asks the robot to stand still; the direction then
   carries no information, so the angle term equals the magnitude term (perfect standing scores 2,
@@ -47,13 +52,17 @@ def normalized_reward(value: torch.Tensor, low: float, high: float, exponent: fl
 class TrackingRewardConfig:
     """Bounds and exponent of the tracking reward (see the module docstring)."""
 
+    kind: str = "paper"  # "paper": eq. (1) angle + magnitude; "exp_kernel": the probe's kernel
     exponent: float = 2.0
+    kernel_sigma: float = 0.25
     command_scale: tuple[float, float, float] = (1.0, 1.0, 1.0)  # max |vx|, |vy|, |wz| of commands
     nominal_height: float = 0.28
     height_tolerance: float = 0.1
     max_joint_speed: float = 10.0
 
     def __post_init__(self):
+        if self.kind not in ("paper", "exp_kernel"):
+            raise ValueError(f"kind={self.kind!r}; expected 'paper' or 'exp_kernel'.")
         if self.exponent <= 0:
             raise ValueError(f"exponent={self.exponent} must be > 0.")
         if any(s <= 0 for s in self.command_scale):
@@ -105,5 +114,13 @@ def tracking_reward(
     terms.update(negative_terms(up, base_height, joint_vel, cfg))
     terms["positive"] = terms["angle"] + terms["magnitude"]
     terms["negative"] = terms["upright"] + terms["height"] + terms["joint_velocity"]
-    terms["reward"] = (terms["positive"] + terms["negative"]).clamp_min(0.0)
+    if cfg.kind == "exp_kernel":
+        scale = torch.as_tensor(cfg.command_scale, dtype=velocity.dtype, device=velocity.device)
+        error = (velocity - command.to(velocity.dtype)) / scale
+        terms["kernel"] = torch.exp(-error[..., :2].pow(2).sum(-1, keepdim=True) / cfg.kernel_sigma) + 0.5 * torch.exp(
+            -error[..., 2:3].pow(2) / cfg.kernel_sigma
+        )
+        terms["reward"] = (terms["kernel"] + terms["negative"]).clamp_min(0.0)
+    else:
+        terms["reward"] = (terms["positive"] + terms["negative"]).clamp_min(0.0)
     return terms
