@@ -27,18 +27,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from tqdm import tqdm
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
 from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import CSVLogger
+from tqdm import tqdm
 
-from mol_torchrl.curriculum import CURRICULA, CommandSpace, ObjectiveSpace, fast_non_dominated_sort
+from mol_torchrl.curriculum import CURRICULA, CommandSpace, fast_non_dominated_sort
 from mol_torchrl.curriculum.collector import CurriculumCollector
 from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_population, plot_reward_curve
 from mol_torchrl.ppo import make_actor_critic, make_advantage, make_loss
 from mol_torchrl.transforms import REWARD_TERMS, TrackingRewardConfig, VelocityCommand
+from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 
 
 @dataclass
@@ -120,12 +121,20 @@ def validate(cfg: Config) -> None:
         (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
         (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
         (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
-        (cfg.rerun == "off", f"--rerun {cfg.rerun!r}: only 'off' is available in this version"),
+        (_rerun_ok(cfg.rerun), f"--rerun {cfg.rerun!r}: expected off, spawn, serve or save:PATH"),
         (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
     ]
     for ok, message in checks:
         if not ok:
             raise ValueError(message + ".")
+
+
+def _rerun_ok(mode: str) -> bool:
+    try:
+        parse_mode(mode)
+        return True
+    except ValueError:
+        return False
 
 
 class EnvRNG:
@@ -155,11 +164,37 @@ class Progress:
         self.rollouts, self.history = int(state["rollouts"]), json.loads(state["history"])
 
 
-def make_env(cfg: Config, num_envs: int, seed: int) -> TransformedEnv:
+def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device)
     reward = TrackingRewardConfig(kind=cfg.reward)
-    return TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
+    env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
+    if tracked:
+        env.append_transform(TrackedStates(tracked))  # gait traces for the viewer
+    return env
+
+
+def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> None:
+    """Curves every rollout; the population, its fitness and the tracked gaits every generation."""
+    if not stream.enabled:
+        return
+    groups = {"reward/": "reward", "loss_": "loss"}
+    scalars = {}
+    for key, value in row.items():
+        group = next((g for prefix, g in groups.items() if key.startswith(prefix)), "metrics")
+        scalars[f"{group}/{key.split('/')[-1]}"] = value
+    scalars["reward/mean_reward"] = row["mean_reward"]
+    stream.log_scalars(simulations, scalars)
+    tracker = env.transform[-1]
+    qpos = tracker.take()
+    if rollout.fitness is not None:
+        adr = (curriculum.low, curriculum.high) if hasattr(curriculum, "low") else None
+        stream.log_generation(rollout.generation, curriculum.population(), rollout.fitness, adr_range=adr)
+        ids = tracker.env_ids
+        batch = rollout.batch
+        stream.log_gait(step - qpos.shape[1], qpos, batch["command"][ids, 0].cpu().numpy(),
+                        batch["next", "velocity"][ids].cpu().numpy(), batch["next", "joint_pos"][ids].cpu().numpy(),
+                        env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids)
 
 
 def main(argv: list[str] | None = None) -> dict:
@@ -177,7 +212,9 @@ def main(argv: list[str] | None = None) -> dict:
     space = CommandSpace()
     curriculum = CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device)
     n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
-    env = make_env(cfg, n, seed=cfg.seed)
+    streaming = cfg.rerun != "off"
+    env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else ())
+    stream = RerunStream(cfg.rerun, space=space, model=env.base_env.quadruped.mj)
     actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
                                             device=cfg.device)
     advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
@@ -242,6 +279,7 @@ def main(argv: list[str] | None = None) -> dict:
         progress.history.append(row)
         for key, value in row.items():
             logger.log_scalar(key, value, step=simulations)
+        log_to_viewer(stream, env, curriculum, rollout, row, simulations, progress.rollouts * cfg.episode_steps)
         elapsed = time.perf_counter() - start
         bar.update(n)
         bar.set_postfix(gen=rollout.generation, reward=f"{row['mean_reward']:.3f}",
@@ -253,6 +291,7 @@ def main(argv: list[str] | None = None) -> dict:
         last = time.perf_counter()
     bar.close()
     collector.shutdown()
+    stream.close()
 
     # ---- evaluation: the deterministic policy, one episode per command
     eval_env = make_env(cfg, 125, seed=10_000 + cfg.seed)

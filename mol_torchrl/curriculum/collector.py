@@ -98,6 +98,7 @@ class CurriculumCollector:
         steps = env.base_env.episode_steps
         self.collector = Collector(
             env, policy, frames_per_batch=num_envs * steps, total_frames=-1, reset_at_each_iter=True,
+            auto_register_policy_transforms=False,
             **collector_kwargs,
         )
 

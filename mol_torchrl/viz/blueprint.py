@@ -1,0 +1,31 @@
+"""The default Rerun layout: command space, objective space, training curves, gait traces."""
+
+from __future__ import annotations
+
+import rerun.blueprint as rrb
+
+
+def default_blueprint() -> rrb.Blueprint:
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial3DView(name="Command space (vx, vy, yaw rate)", origin="/command_space"),
+                rrb.Spatial3DView(name="Objective space", origin="/objective_space"),
+            ),
+            rrb.Vertical(
+                rrb.Spatial3DView(name="Robot", origin="/robot"),
+                rrb.Tabs(
+                    rrb.TimeSeriesView(name="Joint angles", origin="/gait/joints"),
+                    rrb.TimeSeriesView(name="Commanded vs achieved", origin="/gait/velocity"),
+                    rrb.TimeSeriesView(name="Foot contacts", origin="/gait/contacts"),
+                ),
+            ),
+            rrb.Tabs(
+                rrb.TimeSeriesView(name="Reward", origin="/training/reward"),
+                rrb.TimeSeriesView(name="Metrics", origin="/training/metrics"),
+                rrb.TimeSeriesView(name="Losses", origin="/training/loss"),
+            ),
+            column_shares=[2, 2, 1.5],
+        ),
+        collapse_panels=True,
+    )

@@ -1,0 +1,218 @@
+"""Streaming training to the Rerun viewer: populations, Pareto ranks, objective space, curves, gaits.
+
+    stream = RerunStream("serve")            # or "spawn", "save:run.rrd", "off"
+    stream.log_generation(generation, population, fitness)
+    stream.log_scalars(step, {"reward/total": 0.8})
+    stream.log_gait(step, qpos, command, velocity)
+
+Every call is cheap and never raises: if the viewer goes away (or logging fails), one warning is
+printed and the stream turns itself off, so training goes on.
+"""
+
+from __future__ import annotations
+
+import functools
+import warnings
+
+import mujoco
+import numpy as np
+import rerun as rr
+
+from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+from mol_torchrl.curriculum.pareto import fast_non_dominated_sort
+from mol_torchrl.viz.blueprint import default_blueprint
+from mol_torchrl.viz.robot import body_poses, geom_archetypes
+
+MODES = ("off", "spawn", "serve", "save:PATH")
+
+
+def rank_colors(ranks: np.ndarray) -> np.ndarray:
+    """Pareto rank -> RGB: rank 0 bright yellow, later fronts through green to dark purple."""
+    import matplotlib
+
+    ranks = np.asarray(ranks, dtype=float)
+    t = ranks / max(float(ranks.max()), 1.0)
+    return (matplotlib.colormaps["viridis_r"](t)[:, :3] * 255).astype(np.uint8)
+
+
+def _never_raises(method):
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        if not self.enabled:
+            return None
+        try:
+            return method(self, *args, **kwargs)
+        except Exception as err:  # the viewer went away, a disk filled up...: training goes on
+            warnings.warn(f"Rerun streaming stopped ({type(err).__name__}: {err}); training goes on.", stacklevel=2)
+            self.enabled = False
+            return None
+
+    return wrapper
+
+
+def parse_mode(mode: str) -> tuple[str, str | None]:
+    if mode in ("off", "spawn", "serve"):
+        return mode, None
+    if mode.startswith("save:") and len(mode) > 5:
+        return "save", mode[5:]
+    raise ValueError(f"--rerun {mode!r}: expected one of {MODES}.")
+
+
+class RerunStream:
+    """A Rerun recording for one training run (or a playback).
+
+    Args:
+        mode: ``"off"``, ``"spawn"`` (native viewer), ``"serve"`` (gRPC server + web viewer on
+            localhost; the URL is printed) or ``"save:PATH"`` (an .rrd file).
+        space: the command space (for the grid and the bounds).
+        model: the MuJoCo model of the robot, for gait traces.
+        web_port, grpc_port: ports for ``serve``.
+    """
+
+    def __init__(self, mode: str = "off", *, space: CommandSpace | None = None, model: mujoco.MjModel | None = None,
+                 app_id: str = "mol_torchrl", web_port: int | None = None, grpc_port: int | None = None):
+        self.mode, self.path = parse_mode(mode)
+        self.enabled = self.mode != "off"
+        self.space = space or CommandSpace()
+        self.objective_space = ObjectiveSpace(self.space.dim, self.space)
+        self.model = model
+        self.url: str | None = None
+        self._robots_logged: set[int] = set()
+        if not self.enabled:
+            return
+        self.rec = rr.RecordingStream(app_id)
+        blueprint = default_blueprint()
+        if self.mode == "save":
+            self.rec.save(self.path, default_blueprint=blueprint)
+        elif self.mode == "spawn":
+            self.rec.spawn(default_blueprint=blueprint)
+        else:
+            uri = self.rec.serve_grpc(grpc_port=grpc_port, default_blueprint=blueprint)
+            rr.serve_web_viewer(web_port=web_port, open_browser=False, connect_to=uri)
+            self.url = f"http://localhost:{web_port or 9090}/?url={uri}"
+            print(f"Rerun web viewer: {self.url}", flush=True)
+        self._log_static()
+
+    # ---------------------------------------------------------------- static scene
+    @_never_raises
+    def _log_static(self) -> None:
+        grid = self.space.grid(5).numpy()
+        self.rec.log("command_space/grid", rr.Points3D(grid, colors=[90, 90, 110], radii=0.008), static=True)
+        low, high = self.space.low.numpy(), self.space.high.numpy()
+        self.rec.log("command_space/bounds", rr.Boxes3D(mins=[low], sizes=[high - low], colors=[70, 70, 90],
+                                                        fill_mode="majorwireframe"),
+                     static=True)
+        vertices = self.objective_space.vertices.numpy()
+        self.rec.log("objective_space/vertices", rr.Points3D(vertices[:, :3], colors=[230, 80, 60], radii=0.04,
+                                                             labels=[f"o{i}" for i in range(len(vertices))]), static=True)
+        theta = np.linspace(0, 2 * np.pi, 65)
+        circles = []
+        for axis in range(3):  # three great circles of the unit sphere
+            c = np.zeros((65, 3))
+            c[:, (axis + 1) % 3], c[:, (axis + 2) % 3] = np.cos(theta), np.sin(theta)
+            circles.append(c)
+        self.rec.log("objective_space/sphere", rr.LineStrips3D(circles, colors=[80, 80, 100], radii=0.003), static=True)
+
+    # ---------------------------------------------------------------- per generation
+    @_never_raises
+    def log_generation(self, generation: int, population, fitness=None, adr_range=None) -> None:
+        """The population in command space (coloured by Pareto rank, sized by fitness), each
+        command's achieved velocity with a line to it, and the projected points in objective space."""
+        self.rec.set_time("generation", sequence=int(generation))
+        command = population["command"].detach().cpu().float().numpy()
+        objectives = population.get("objectives", None) if "objectives" in population.keys() else None
+        if "rank" in population.keys():
+            ranks = population["rank"].cpu().numpy()
+        elif objectives is not None:
+            ranks = fast_non_dominated_sort(objectives.float()).cpu().numpy()
+        else:
+            ranks = np.zeros(len(command))
+        best = objectives.max(-1).values.cpu().numpy() if objectives is not None else np.ones(len(command))
+        radii = 0.015 + 0.03 * np.clip(best, 0, None) / max(float(np.max(best)), 1e-6)
+        self.rec.log("command_space/population", rr.Points3D(command, colors=rank_colors(ranks), radii=radii))
+        if fitness is not None and "velocity" in fitness.keys():
+            asked = fitness["command"].detach().cpu().float().numpy()
+            achieved = fitness["velocity"].detach().cpu().float().numpy()
+            self.rec.log("command_space/achieved", rr.Points3D(achieved, colors=[80, 200, 255], radii=0.012))
+            self.rec.log("command_space/error", rr.LineStrips3D(np.stack((asked, achieved), 1), colors=[80, 160, 220],
+                                                                radii=0.002))
+            projected = self.objective_space.project(fitness["velocity"].cpu()).float().numpy()
+            ranks_fit = fast_non_dominated_sort(fitness["objectives"].float()).cpu().numpy()
+            self.rec.log("objective_space/achieved", rr.Points3D(projected[:, :3], colors=rank_colors(ranks_fit),
+                                                                 radii=0.02))
+        if adr_range is not None:
+            low, high = (np.asarray(x, dtype=float) for x in adr_range)
+            self.rec.log("command_space/adr_range", rr.Boxes3D(mins=[low], sizes=[high - low], colors=[255, 170, 0]))
+
+    @_never_raises
+    def log_scalars(self, step: int, values: dict[str, float], timeline: str = "simulations") -> None:
+        """Scalars under ``/training/...`` (``reward/total``, ``metrics/...``, ``loss/...``)."""
+        self.rec.set_time(timeline, sequence=int(step))
+        for name, value in values.items():
+            self.rec.log(f"training/{name}", rr.Scalars(float(value)))
+
+    # ---------------------------------------------------------------- gait traces
+    @_never_raises
+    def log_gait(self, start_step: int, qpos: np.ndarray, command: np.ndarray, velocity: np.ndarray,
+                 joint_pos: np.ndarray | None = None, env_ids=None, foot_geoms=None) -> None:
+        """Gait traces of tracked envs from recorded states: qpos [k, T, nq], command [k, 3],
+        velocity [k, T, 3], joint_pos [k, T, 12]. Logged column-wise on the ``step`` timeline."""
+        if self.model is None:
+            raise ValueError("log_gait needs the robot's model: RerunStream(model=...).")
+        k, steps = qpos.shape[:2]
+        env_ids = list(range(k)) if env_ids is None else list(env_ids)
+        times = [rr.TimeColumn("step", sequence=np.arange(start_step, start_step + steps))]
+        geoms = geom_archetypes(self.model)
+        for i, env in enumerate(env_ids):
+            root = f"robot/env{env}"
+            if env not in self._robots_logged:
+                for body, shapes in geoms.items():
+                    for name, arch in shapes:
+                        self.rec.log(f"{root}/body{body}/{name}", arch, static=True)
+                self._robots_logged.add(env)
+            pos, quat = body_poses(self.model, qpos[i])
+            pos[:, :, 1] += 0.6 * i  # side by side
+            for body in geoms:
+                self.rec.send_columns(f"{root}/body{body}", indexes=times,
+                                      columns=rr.Transform3D.columns(translation=pos[:, body], quaternion=quat[:, body]))
+            if foot_geoms is not None:
+                feet = self._feet(qpos[i], foot_geoms)
+                feet[:, :, 1] += 0.6 * i
+                self.rec.log(f"{root}/feet_trajectories", rr.LineStrips3D(np.transpose(feet, (1, 0, 2)), radii=0.004))
+                radius = float(self.model.geom_size[foot_geoms[0], 0])
+                for f in range(feet.shape[1]):
+                    contact = (feet[:, f, 2] < radius + 0.005).astype(float)
+                    self.rec.send_columns(f"gait/contacts/env{env}/foot{f}", indexes=times,
+                                          columns=rr.Scalars.columns(scalars=contact + 1.2 * f))
+            for d, name in enumerate(("vx", "vy", "wz")):
+                self.rec.send_columns(f"gait/velocity/env{env}/{name}/achieved", indexes=times,
+                                      columns=rr.Scalars.columns(scalars=velocity[i, :, d]))
+                self.rec.send_columns(f"gait/velocity/env{env}/{name}/commanded", indexes=times,
+                                      columns=rr.Scalars.columns(scalars=np.full(steps, float(command[i, d]))))
+            if joint_pos is not None:
+                for j in range(joint_pos.shape[-1]):
+                    self.rec.send_columns(f"gait/joints/env{env}/q{j}", indexes=times,
+                                          columns=rr.Scalars.columns(scalars=joint_pos[i, :, j]))
+
+    def _feet(self, qpos: np.ndarray, foot_geoms) -> np.ndarray:
+        data = mujoco.MjData(self.model)
+        out = np.empty((qpos.shape[0], len(foot_geoms), 3))
+        for t, q in enumerate(qpos):
+            data.qpos[:] = q
+            mujoco.mj_kinematics(self.model, data)
+            out[t] = data.geom_xpos[foot_geoms]
+        return out
+
+    def flush(self) -> None:
+        if self.enabled:
+            try:
+                self.rec.flush()
+            except Exception:  # noqa: BLE001
+                pass
+
+    def close(self) -> None:
+        self.flush()
+        if self.enabled and self.mode == "save":
+            self.rec.disconnect()
+        self.enabled = False

@@ -1,0 +1,111 @@
+"""Play back a trained policy: stream its gait to Rerun and save an MP4.
+
+    python recipes/play.py --checkpoint runs/ppo_mol --command 0.5 0 0
+    python recipes/play.py --checkpoint runs/ppo_mol --sweep --rerun save:sweep.rrd
+    python recipes/play.py --checkpoint runs/ppo_mol --command 0 0 1 --video turn.mp4
+
+``--checkpoint`` is a run directory (its latest checkpoint) or a checkpoint path. ``--sweep``
+plays the 8 octant centres and standing still side by side. The MP4 of the first command comes
+from MuJoCo's offscreen renderer (EGL) and PyAV; where either is missing, the script says why.
+"""
+
+from __future__ import annotations
+
+import os
+
+if "DISPLAY" not in os.environ:  # MuJoCo picks its GL backend when first imported (torchrl does): EGL
+    os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+from torchrl.checkpoint import Checkpoint, CheckpointRotation
+from torchrl.envs import ExplorationType, set_exploration_type
+
+sys.path.insert(0, str(Path(__file__).parent))
+import ppo_mol  # noqa: E402  (the run's config and env are the recipe's)
+
+from mol_torchrl.envs import OBSERVATION_DIM  # noqa: E402
+from mol_torchrl.ppo import make_actor_critic  # noqa: E402
+from mol_torchrl.viz import RerunStream  # noqa: E402
+
+SWEEP = [[0.0, 0.0, 0.0]] + [[sx * 0.5, sy * 0.5, sz * 0.5] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
+
+
+def write_video(model, qpos: np.ndarray, path: Path, fps: int) -> str:
+    """Render states [T, nq] with a tracking camera into an MP4; return what happened."""
+    import mujoco  # after mol_torchrl, which picks EGL on headless machines
+
+    try:
+        import av
+    except ImportError:
+        return "no MP4: PyAV is not installed (pip install av)"
+    try:
+        renderer = mujoco.Renderer(model, 480, 640)
+    except Exception as err:  # no OpenGL: no EGL, OSMesa or display
+        return f"no MP4: MuJoCo's offscreen renderer is unavailable ({err})"
+    data, camera = mujoco.MjData(model), mujoco.MjvCamera()
+    camera.type, camera.trackbodyid, camera.distance, camera.elevation = mujoco.mjtCamera.mjCAMERA_TRACKING, 1, 1.6, -20
+    with av.open(str(path), "w") as container:
+        video = container.add_stream("libx264", rate=fps)
+        video.width, video.height, video.pix_fmt = 640, 480, "yuv420p"
+        for q in qpos:
+            data.qpos[:] = q
+            mujoco.mj_forward(model, data)
+            renderer.update_scene(data, camera)
+            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
+            container.mux(video.encode(frame))
+        container.mux(video.encode())
+    renderer.close()
+    return f"saved {path} ({len(qpos)} frames at {fps} fps)"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--checkpoint", required=True, help="a run directory or a checkpoint path")
+    parser.add_argument("--command", type=float, nargs=3, action="append", metavar=("VX", "VY", "WZ"))
+    parser.add_argument("--sweep", action="store_true", help="the 8 octant centres and standing still")
+    parser.add_argument("--steps", type=int, default=None, help="control steps (default: one episode)")
+    parser.add_argument("--rerun", default="spawn", help="spawn | serve | save:PATH | off")
+    parser.add_argument("--video", default=None, help="MP4 path for the first command")
+    args = parser.parse_args(argv)
+
+    path = Path(args.checkpoint)
+    run = path if (path / "config.json").exists() else path.parents[1]
+    if not (run / "config.json").exists():
+        parser.error(f"--checkpoint {args.checkpoint!r}: no config.json found in it or two levels above.")
+    if path == run:
+        latest = CheckpointRotation(run / "checkpoints", keep_last=2).latest()
+        if latest is None:
+            parser.error(f"--checkpoint {args.checkpoint!r}: the run holds no checkpoint yet.")
+        path = latest
+    config = json.loads((run / "config.json").read_text())
+    cfg = ppo_mol.Config(**{**config, "rerun": args.rerun, "resume": False})
+    commands = torch.tensor(SWEEP if args.sweep else (args.command or [[0.5, 0.0, 0.0]]), dtype=torch.float32)
+    env = ppo_mol.make_env(cfg, len(commands), seed=0, tracked=tuple(range(len(commands))))
+    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
+    Checkpoint(policy=actor).load(path, components=["policy"])
+
+    env.transform[0].set_commands(commands)
+    steps = args.steps or cfg.episode_steps
+    with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
+        rollout = env.rollout(steps, actor, break_when_any_done=False)
+    qpos = env.transform[-1].take()
+    achieved = rollout["next", "velocity"].mean(1)
+    for c, v in zip(commands.tolist(), achieved.tolist()):
+        print(f"command {np.round(c, 2).tolist()} -> mean achieved {np.round(v, 2).tolist()}")
+
+    stream = RerunStream(args.rerun, model=env.base_env.quadruped.mj, app_id="mol_torchrl_play")
+    stream.log_gait(0, qpos, commands.numpy(), rollout["next", "velocity"].numpy(), rollout["next", "joint_pos"].numpy(),
+                    foot_geoms=env.base_env.quadruped.foot_geom_ids)
+    stream.close()
+    if args.video:
+        print(write_video(env.base_env.quadruped.mj, qpos[0], Path(args.video), round(1 / cfg.control_period)))
+
+
+if __name__ == "__main__":
+    main()

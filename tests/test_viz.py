@@ -1,0 +1,136 @@
+"""Rerun streaming, tested by saving a real recording and reading it back."""
+
+import numpy as np
+import pytest
+import torch
+from rerun.chunk import RrdReader
+from torchrl.envs import Compose, TransformedEnv
+
+from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, fast_non_dominated_sort
+from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.transforms import VelocityCommand
+from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode, rank_colors
+
+
+def read(path):
+    """{entity path: [record batch, ...]} of an .rrd file."""
+    out = {}
+    for chunk in RrdReader(str(path)).stream():
+        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
+    return out
+
+
+def column(batches, name):
+    values = []
+    for b in batches:
+        if name in b.schema.names:
+            values.extend(b.column(name).to_pylist())
+    return values
+
+
+def test_population_per_generation_with_colours_that_follow_ranks(tmp_path):
+    path = tmp_path / "run.rrd"
+    stream = RerunStream(f"save:{path}")
+    curriculum, objectives = NSGA2Curriculum(population_size=12, seed=0), ObjectiveSpace()
+    logged = []
+    for generation in range(4):
+        pop = curriculum.ask()
+        velocity = 0.6 * pop["command"]
+        pop["objectives"] = objectives.fitness(velocity, torch.rand(12, generator=torch.Generator().manual_seed(generation)))
+        pop["velocity"] = velocity
+        curriculum.tell(pop)
+        population = curriculum.population()
+        stream.log_generation(generation, population, fitness=pop)
+        stream.log_scalars(generation, {"reward/total": 0.1 * generation})
+        logged.append(population)
+    stream.close()
+    data = read(path)
+    order = np.argsort(column(data["/command_space/population"], "generation"))
+    positions = [column(data["/command_space/population"], "Points3D:positions")[i] for i in order]
+    colors = [column(data["/command_space/population"], "Points3D:colors")[i] for i in order]
+    assert len(positions) == 4 and all(len(p) == 12 for p in positions)  # n points per generation
+    for generation, population in enumerate(logged):
+        np.testing.assert_allclose(np.array(positions[generation]), population["command"].numpy(), atol=1e-6)
+        expected = rank_colors(population["rank"].numpy())
+        packed = [(int(r) << 24) | (int(g) << 16) | (int(b) << 8) | 255 for r, g, b in expected]
+        assert colors[generation] == packed  # colour is a function of the Pareto rank
+        ranks = population["rank"].numpy()
+        for a in range(12):  # same rank, same colour; different rank, different colour
+            for b in range(12):
+                assert (colors[generation][a] == colors[generation][b]) == (ranks[a] == ranks[b])
+    assert len(column(data["/training/reward/total"], "Scalars:scalars")) == 4
+    assert "/objective_space/vertices" in data and "/command_space/grid" in data
+    achieved = column(data["/objective_space/achieved"], "Points3D:positions")
+    assert len(achieved) == 4 and all(abs(np.linalg.norm(p) - 1) < 1e-4 for p in achieved[-1])  # on the sphere
+
+
+def test_tracked_robot_body_poses_per_step(tmp_path):
+    path = tmp_path / "gait.rrd"
+    base = QuadrupedEnv(4, seed=0)
+    env = TransformedEnv(base, Compose(VelocityCommand(), TrackedStates([0, 2])))
+    stream = RerunStream(f"save:{path}", model=base.quadruped.mj)
+    torch.manual_seed(0)
+    td = env.rollout(30, break_when_any_done=False)
+    qpos = env.transform[-1].take()
+    assert qpos.shape == (2, 30, base.quadruped.mj.nq)
+    np.testing.assert_allclose(qpos[:, -1], base.sim.qpos[[0, 2]])  # the last frame is the current state
+    stream.log_gait(0, qpos, td["command"][[0, 2], 0].numpy(), td["next", "velocity"][[0, 2]].numpy(),
+                    td["next", "joint_pos"][[0, 2]].numpy(), env_ids=[0, 2], foot_geoms=base.quadruped.foot_geom_ids)
+    stream.close()
+    data = read(path)
+    base_body = base.quadruped.base_body_id
+    order = np.argsort(column(data[f"/robot/env0/body{base_body}"], "step"))
+    translations = [column(data[f"/robot/env0/body{base_body}"], "Transform3D:translation")[i] for i in order]
+    assert len(translations) == 30  # one pose per step
+    np.testing.assert_allclose(np.array(translations).reshape(30, 3), qpos[0, :, :3], atol=1e-5)  # base pose = qpos[:3]
+    steps = column(data[f"/robot/env2/body{base_body}"], "step")
+    assert sorted(steps) == list(range(30))
+    assert f"/robot/env0/body{base_body}/base" in data  # the geometry, logged once
+    joint_steps = column(data["/gait/joints/env2/q1"], "step")
+    joints = np.array(column(data["/gait/joints/env2/q1"], "Scalars:scalars")).ravel()[np.argsort(joint_steps)]
+    np.testing.assert_allclose(joints, td["next", "joint_pos"][2, :, 1].numpy(), atol=1e-6)
+    assert len(column(data["/gait/contacts/env0/foot3"], "Scalars:scalars")) == 30
+
+
+def test_off_costs_nothing_and_bad_modes_are_refused():
+    stream = RerunStream("off")
+    assert not stream.enabled
+    stream.log_scalars(0, {"a": 1.0})  # no-op
+    with pytest.raises(ValueError, match="--rerun 'live'"):
+        parse_mode("live")
+    with pytest.raises(ValueError, match="save:PATH"):
+        parse_mode("save:")
+
+
+def test_a_failing_viewer_warns_once_and_training_goes_on(tmp_path):
+    stream = RerunStream(f"save:{tmp_path / 'x.rrd'}")
+
+    class Broken:
+        def log(self, *args, **kwargs):
+            raise ConnectionError("viewer closed")
+
+        def set_time(self, *args, **kwargs):
+            pass
+
+    stream.rec = Broken()
+    with pytest.warns(UserWarning, match="Rerun streaming stopped .*viewer closed.*training goes on"):
+        stream.log_scalars(1, {"a": 1.0})
+    assert not stream.enabled
+    stream.log_scalars(2, {"a": 2.0})  # silent from now on
+
+
+def test_recipe_streams_to_a_file(tmp_path):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+    import ppo_mol
+
+    path = tmp_path / "train.rrd"
+    ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path / "run"), "--rerun", f"save:{path}"])
+    data = read(path)
+    assert len(column(data["/command_space/population"], "Points3D:positions")) == 3  # 3 generations
+    assert any(p.startswith("/training/loss/") for p in data)
+    assert any(p.startswith("/gait/velocity/env1/") for p in data)
+    ranks_seen = fast_non_dominated_sort  # imported to keep the dependency visible
+    assert ranks_seen is not None
