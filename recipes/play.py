@@ -100,7 +100,8 @@ def main(argv=None) -> None:
         print(f"command {np.round(c, 2).tolist()} -> mean achieved {np.round(v, 2).tolist()}")
 
     stream = RerunStream(args.rerun, model=env.base_env.quadruped.mj, app_id="mol_torchrl_play")
-    stream.log_gait(0, qpos, commands.numpy(), rollout["next", "velocity"].numpy(), rollout["next", "joint_pos"].numpy(),
+    nxt = rollout["next"]
+    stream.log_gait(0, qpos, commands.numpy(), nxt["velocity"].numpy(), nxt["joint_pos"].numpy(),
                     foot_geoms=env.base_env.quadruped.foot_geom_ids)
     stream.close()
     if args.video:

@@ -226,8 +226,9 @@ def main(argv: list[str] | None = None) -> dict:
 
     collector = CurriculumCollector(env, actor, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
                                     total_rollouts=rollouts_total)
-    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum, collector=collector.collector,
-                            env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(), progress=progress, logger=logger)
+    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
+                            collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
+                            progress=progress, logger=logger)
     rotation = CheckpointRotation(checkpoints, keep_last=2)
     if cfg.resume and rotation.latest() is not None:
         checkpoint.load(rotation.latest())  # after the collector, whose first reset drew reset noise
@@ -235,7 +236,8 @@ def main(argv: list[str] | None = None) -> dict:
         print(f"resumed from {rotation.latest()} at rollout {progress.rollouts}/{rollouts_total}")
 
     # ---- training
-    bar = tqdm(total=rollouts_total * n, initial=progress.rollouts * n, unit="sim", desc=f"{cfg.curriculum}/{cfg.scenario}")
+    bar = tqdm(total=rollouts_total * n, initial=progress.rollouts * n, unit="sim",
+               desc=f"{cfg.curriculum}/{cfg.scenario}")
     timer = {"collect": 0.0, "ppo": 0.0, "curriculum": 0.0}
     start = last = time.perf_counter()
     for rollout in collector:

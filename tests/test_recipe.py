@@ -101,7 +101,8 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     deadline = time.time() + 120
-    while time.time() < deadline and not (killed / "checkpoints").is_dir() or not any((killed / "checkpoints").iterdir()):
+    checkpoints = killed / "checkpoints"
+    while not (checkpoints.is_dir() and any(checkpoints.iterdir())):  # wait for the first generation's checkpoint
         if proc.poll() is not None or time.time() > deadline:
             break
         time.sleep(0.01)
@@ -112,5 +113,6 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     assert not (killed / "metrics.json").exists()
 
     resumed = ppo_mol.main([*args, "--out", str(killed), "--resume"])
-    for key in ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations"):
+    keys = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations")
+    for key in keys:
         assert resumed[key] == reference[key], key

@@ -36,7 +36,8 @@ def test_population_per_generation_with_colours_that_follow_ranks(tmp_path):
     for generation in range(4):
         pop = curriculum.ask()
         velocity = 0.6 * pop["command"]
-        pop["objectives"] = objectives.fitness(velocity, torch.rand(12, generator=torch.Generator().manual_seed(generation)))
+        positive = torch.rand(12, generator=torch.Generator().manual_seed(generation))
+        pop["objectives"] = objectives.fitness(velocity, positive)
         pop["velocity"] = velocity
         curriculum.tell(pop)
         population = curriculum.population()

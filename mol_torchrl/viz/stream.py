@@ -104,8 +104,9 @@ class RerunStream:
                                                         fill_mode="majorwireframe"),
                      static=True)
         vertices = self.objective_space.vertices.numpy()
+        labels = [f"o{i}" for i in range(len(vertices))]
         self.rec.log("objective_space/vertices", rr.Points3D(vertices[:, :3], colors=[230, 80, 60], radii=0.04,
-                                                             labels=[f"o{i}" for i in range(len(vertices))]), static=True)
+                                                             labels=labels), static=True)
         theta = np.linspace(0, 2 * np.pi, 65)
         circles = []
         for axis in range(3):  # three great circles of the unit sphere
@@ -174,8 +175,8 @@ class RerunStream:
             pos, quat = body_poses(self.model, qpos[i])
             pos[:, :, 1] += 0.6 * i  # side by side
             for body in geoms:
-                self.rec.send_columns(f"{root}/body{body}", indexes=times,
-                                      columns=rr.Transform3D.columns(translation=pos[:, body], quaternion=quat[:, body]))
+                poses = rr.Transform3D.columns(translation=pos[:, body], quaternion=quat[:, body])
+                self.rec.send_columns(f"{root}/body{body}", indexes=times, columns=poses)
             if foot_geoms is not None:
                 feet = self._feet(qpos[i], foot_geoms)
                 feet[:, :, 1] += 0.6 * i
