@@ -32,7 +32,7 @@ from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import CSVLogger
 from tqdm import tqdm
 
-from mol_torchrl.curriculum import CURRICULA, CommandSpace, fast_non_dominated_sort
+from mol_torchrl.curriculum import CURRICULA, CommandSpace, Schedule, fast_non_dominated_sort
 from mol_torchrl.curriculum.collector import CurriculumCollector
 from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
@@ -66,6 +66,10 @@ class Config:
     nstep: int = 4
     entropy_coeff: float = 0.0
     reward: str = "paper"  # paper | exp_kernel (the probe's tracking kernel; fitness stays the paper's)
+    crossover: str = "0.5,0.3,0.0"  # NSGA-II / MOEA/D schedules: values at the generations of schedule_at
+    mutation: str = "0.8,0.6,0.4"
+    strength: str = "0.1,0.05,0.01"
+    schedule_at: str = "0,50,100"
     max_grad_norm: float = 1.0
     device: str = "cpu"
     out: str = "runs/ppo_mol"
@@ -124,9 +128,28 @@ def validate(cfg: Config) -> None:
         (_rerun_ok(cfg.rerun), f"--rerun {cfg.rerun!r}: expected off, spawn, serve or save:PATH"),
         (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
     ]
+    for name in ("crossover", "mutation", "strength", "schedule_at"):
+        flag, text = "--" + name.replace("_", "-"), getattr(cfg, name)
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise ValueError(f"{flag} {text!r}: expected comma-separated numbers.") from None
+        if len(values) != len(cfg.schedule_at.split(",")):
+            raise ValueError(f"{flag} {text!r}: expected one value per --schedule-at.")
+    try:
+        schedules(cfg)
+    except ValueError as err:
+        raise ValueError(f"--schedule-at {cfg.schedule_at!r}: {err}") from None
     for ok, message in checks:
         if not ok:
             raise ValueError(message + ".")
+
+
+def schedules(cfg: Config) -> dict[str, Schedule]:
+    """The evolutionary curricula's operator schedules from the config."""
+    at = [int(float(g)) for g in cfg.schedule_at.split(",")]
+    parse = lambda text: [float(v) for v in text.split(",")]  # noqa: E731
+    return {name: Schedule(parse(getattr(cfg, name)), at=at) for name in ("crossover", "mutation", "strength")}
 
 
 def _rerun_ok(mode: str) -> bool:
@@ -210,7 +233,8 @@ def main(argv: list[str] | None = None) -> dict:
 
     # ---- curriculum, env, policy, loss
     space = CommandSpace()
-    curriculum = CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device)
+    operators = schedules(cfg) if cfg.curriculum in ("nsga2", "moead") else {}
+    curriculum = CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **operators)
     n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
     streaming = cfg.rerun != "off"
     env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else ())
