@@ -1,0 +1,25 @@
+"""Running one trial of recipes/ppo_mol.py to completion, in its own process: what
+recipes/compare.py hands to local workers or Ray tasks (Ray imports it from this package)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+from pathlib import Path
+
+
+def run_trial(out: str, command: list[str], retries: int = 2) -> dict:
+    """Run ``command`` (a recipe run writing to ``out``) until ``out/metrics.json`` exists,
+    resuming from the last checkpoint after a crash; return the metrics. A finished trial is
+    not run again."""
+    out = Path(out)
+    metrics = out / "metrics.json"
+    for _ in range(retries + 1):
+        if metrics.exists():
+            break
+        resume = ["--resume"] if (out / "checkpoints").exists() else []
+        with (out.parent / f"{out.name}.log").open("a") as log:
+            subprocess.run([*command, *resume], stdout=log, stderr=subprocess.STDOUT, check=False)
+    if not metrics.exists():
+        raise RuntimeError(f"trial {out.name} failed {retries + 1} times; see {out.parent / (out.name + '.log')}")
+    return json.loads(metrics.read_text())

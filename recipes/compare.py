@@ -1,0 +1,121 @@
+"""Reproduce the paper's comparison: methods x scenarios x seeds of recipes/ppo_mol.py, locally or
+on a Ray cluster, then tables, Welch t-tests and figures.
+
+    python recipes/compare.py --preset cpu-small                       # a few hours on 2 cores
+    python recipes/compare.py --preset paper --backend ray --address auto   # ten trials, 45 000 simulations
+    python recipes/compare.py --methods nsga2 random --scenarios nominal --seeds 0 1 --trial-preset smoke
+
+Each trial is one run of the recipe in its own process, writing to OUT/trials/METHOD-SCENARIO-seedS.
+A rerun skips finished trials (their metrics.json exists) and retries crashed ones, resuming from
+their last checkpoint. The report goes to OUT/report.md and the figures to OUT/figures/.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import sys
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from mol_torchrl.analysis import figures, report  # noqa: E402
+from mol_torchrl.trials import run_trial  # noqa: E402
+
+METHODS = ("nsga2", "moead", "adr", "random")
+SCENARIOS = ("nominal", "limited", "back", "run")
+PRESETS = {
+    # 4 methods x 2 scenarios x 3 seeds of ~4 minutes each (2 cores): about 1.6 hours
+    "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
+                      trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6"),
+    # the paper: ten trials of 45 000 simulations per method and scenario
+    "paper": dict(scenarios=list(SCENARIOS), seeds=list(range(10)), trial_preset=None, trial_args=""),
+    # ablations on nominal with NSGA-II (5 seeds each in the paper)
+    "ablation-mutation": dict(methods=["nsga2"], scenarios=["nominal"], seeds=list(range(5)), trial_preset=None,
+                              variants={f"P-{p}-S-{s}": f"--mutation {pv} --strength {sv}"
+                                        for p, pv in (("08", "0.8,0.6,0.4"), ("1", "1.0,0.8,0.6"))
+                                        for s, sv in (("05", "0.05,0.025,0.005"), ("10", "0.1,0.05,0.01"),
+                                                      ("15", "0.15,0.075,0.03"))}),
+    "ablation-rollouts": dict(methods=["nsga2", "adr", "random"], scenarios=["nominal"], seeds=list(range(5)),
+                              trial_preset=None,
+                              variants={f"R{r}-U{u}": f"--rollouts-per-generation {r} --updates-per-rollout {u}"
+                                        for r in (2, 4, 6) for u in (1, 2)}),
+}
+
+
+def trial_command(out: Path, method: str, scenario: str, seed: int, preset: str | None, extra: str) -> list[str]:
+    command = [sys.executable, str(ROOT / "recipes" / "ppo_mol.py"), "--curriculum", method, "--scenario", scenario,
+               "--seed", str(seed), "--out", str(out), *shlex.split(extra)]
+    if preset:
+        command += ["--preset", preset]
+    return command
+
+
+def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str | None, workers: int) -> list[dict]:
+    """Run trials on the local machine (``workers`` at a time) or on Ray (one CPU-bound task each)."""
+    if backend == "ray":
+        import ray
+
+        if address is None:  # a local Ray on the loopback interface only
+            ray.init(ignore_reinit_error=True, log_to_driver=False, include_dashboard=False,
+                     _node_ip_address="127.0.0.1")
+        else:
+            ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
+        remote = ray.remote(num_cpus=2)(run_trial)
+        results = ray.get([remote.remote(out, command) for _, out, command in jobs])
+    else:
+        with ThreadPoolExecutor(max_workers=workers) as pool:
+            results = list(pool.map(lambda job: run_trial(job[1], job[2]), jobs))
+    return [{**info, "metrics": metrics} for (info, _, _), metrics in zip(jobs, results)]
+
+
+def main(argv=None) -> list[dict]:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--preset", choices=sorted(PRESETS))
+    parser.add_argument("--methods", nargs="+", choices=METHODS)
+    parser.add_argument("--scenarios", nargs="+", choices=SCENARIOS)
+    parser.add_argument("--seeds", nargs="+", type=int)
+    parser.add_argument("--trial-preset", default=None, help="the recipe preset of every trial (e.g. smoke, quick)")
+    parser.add_argument("--trial-args", default=None, help="more recipe flags for every trial, quoted")
+    parser.add_argument("--backend", choices=("local", "ray"), default="local")
+    parser.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
+    parser.add_argument("--workers", type=int, default=1, help="local trials at a time")
+    parser.add_argument("--out", default="runs/compare")
+    args = parser.parse_args(argv)
+    preset = PRESETS.get(args.preset, {})
+    methods = args.methods or preset.get("methods", list(METHODS))
+    scenarios = args.scenarios or preset.get("scenarios", list(SCENARIOS))
+    seeds = args.seeds if args.seeds is not None else preset.get("seeds", [0])
+    trial_preset = args.trial_preset if args.trial_preset is not None else preset.get("trial_preset")
+    trial_args = args.trial_args if args.trial_args is not None else preset.get("trial_args", "")
+    variants = preset.get("variants", {"": ""})
+    if args.workers < 1:
+        parser.error(f"--workers {args.workers}: expected >= 1.")
+
+    out = Path(args.out)
+    jobs = []
+    for variant, variant_args in variants.items():
+        for method in methods:
+            for scenario in scenarios:
+                for seed in seeds:
+                    label = method if not variant else f"{method}:{variant}"
+                    name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
+                    trial = out / "trials" / name
+                    trial.parent.mkdir(parents=True, exist_ok=True)
+                    command = trial_command(trial, method, scenario, seed, trial_preset, f"{trial_args} {variant_args}")
+                    jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
+    print(f"{len(jobs)} trials on the {args.backend} backend -> {out}", flush=True)
+    trials = run_all(jobs, args.backend, args.address, args.workers)
+    (out / "trials.json").write_text(json.dumps(trials, indent=1))
+    text = report(trials, f"Comparison {args.preset or ''}".strip())
+    (out / "report.md").write_text(text)
+    figures(trials, out / "figures")
+    print(text)
+    return trials
+
+
+if __name__ == "__main__":
+    main()

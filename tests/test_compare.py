@@ -1,0 +1,84 @@
+"""recipes/compare.py: a tiny grid on the local backend and on a real local Ray, same numbers;
+the aggregation (t-tests, report, figures) on known values."""
+
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import compare  # noqa: E402
+
+from mol_torchrl.analysis import report, summary, welch_tests  # noqa: E402
+
+TINY = ["--methods", "nsga2", "random", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke"]
+
+
+def per_seed(trials):
+    return {(t["method"], t["seed"]): (t["metrics"]["grid_mean_distance"], t["metrics"]["mean_reward_curve"])
+            for t in trials}
+
+
+def test_tiny_grid_local_and_ray_give_the_same_numbers(tmp_path):
+    ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    local = compare.main([*TINY, "--out", str(tmp_path / "local"), "--workers", "2"])
+    assert len(local) == 4
+    assert (tmp_path / "local" / "report.md").read_text().startswith("# Comparison")
+    for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
+        assert (tmp_path / "local" / "figures" / name).is_file()
+    try:
+        on_ray = compare.main([*TINY, "--out", str(tmp_path / "ray"), "--backend", "ray"])
+    finally:
+        ray.shutdown()
+    assert per_seed(on_ray) == per_seed(local)
+    assert len({v[0] for v in per_seed(local).values()}) > 1  # the seeds differ
+
+
+def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path):
+    args = ["--methods", "random", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke",
+            "--out", str(tmp_path)]
+    first = compare.main(args)
+    finished = tmp_path / "trials" / "random-nominal-seed0" / "metrics.json"
+    stamp = finished.stat().st_mtime_ns
+    crashed = tmp_path / "trials" / "random-nominal-seed1" / "metrics.json"
+    crashed.unlink()  # as if the trial had died before finishing
+    second = compare.main(args)
+    assert finished.stat().st_mtime_ns == stamp  # skipped
+    assert crashed.exists()  # run again (resumed from its checkpoint)
+    assert per_seed(second) == per_seed(first)
+
+
+def fake(method, scenario, seed, distance):
+    return {"method": method, "scenario": scenario, "seed": seed,
+            "metrics": {"grid_mean_distance": distance, "population_mean_distance": distance / 2,
+                        "quadrant_density": 0.9, "mean_reward_curve": [0.1, 0.2]}}
+
+
+def test_welch_t_tests_and_error_reduction_by_hand():
+    mol = [0.50, 0.52, 0.48, 0.51]
+    base = [0.70, 0.74, 0.69, 0.72]
+    trials = [fake("nsga2", "limited", i, d) for i, d in enumerate(mol)] + [
+        fake("random", "limited", i, d) for i, d in enumerate(base)]
+    (row,) = welch_tests(trials)
+    from scipy import stats
+
+    t, p = stats.ttest_ind(mol, base, equal_var=False)
+    assert row["t"] == pytest.approx(t) and row["p"] == pytest.approx(p) and row["p"] < 0.001
+    assert row["reduction"] == pytest.approx((np.mean(base) - np.mean(mol)) / np.mean(base))
+    s = summary(trials)
+    assert s[("nsga2", "limited")]["grid_mean_distance"][0] == pytest.approx(np.mean(mol))
+    assert s[("nsga2", "limited")]["grid_mean_distance"][1] == pytest.approx(np.std(mol, ddof=1))
+    text = report(trials, "Test")
+    assert "| limited | nsga2 | random |" in text and "+29%" in text  # (0.7125 - 0.5025) / 0.7125
+
+
+def test_presets_cover_the_paper_and_the_ablations():
+    assert compare.PRESETS["paper"]["seeds"] == list(range(10))
+    assert set(compare.PRESETS["paper"]["scenarios"]) == {"nominal", "limited", "back", "run"}
+    assert len(compare.PRESETS["ablation-mutation"]["variants"]) == 6
+    assert len(compare.PRESETS["ablation-rollouts"]["variants"]) == 6
+    json.dumps(compare.PRESETS)
