@@ -17,7 +17,7 @@ import torch
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.quadruped import OBSERVATION_DIM
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
-from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim
+from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim, substeps_for
 from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, tracking_reward
 
 ENV_ID = "mol_torchrl/Quadruped-v0"
@@ -42,9 +42,7 @@ class QuadrupedGymEnv(gymnasium.Env):
         render_mode: str | None = None,
     ):
         self.scenario = get_scenario(scenario)
-        substeps = round(control_period / timestep)
-        if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
-            raise ValueError(f"control_period={control_period} must be a positive multiple of timestep={timestep}.")
+        substeps = substeps_for(control_period, timestep)
         self.model = load_quadruped(model_path, scenario=self.scenario, timestep=timestep)
         self.sim = QuadrupedSim(
             self.model, 1, scenario=self.scenario, substeps=substeps, action_scale=action_scale,

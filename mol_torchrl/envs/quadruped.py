@@ -14,7 +14,7 @@ from torchrl.envs import EnvBase
 
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
-from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim
+from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim, substeps_for
 
 # the policy's observation: the first features of QuadrupedSim.features_block()
 OBSERVATION_LAYOUT = FEATURES[:6]
@@ -85,11 +85,7 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
         if episode_steps <= 0:
             raise ValueError(f"episode_steps={episode_steps} must be a positive integer.")
-        substeps = round(control_period / timestep)
-        if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
-            raise ValueError(
-                f"control_period={control_period} must be a positive multiple of timestep={timestep}."
-            )
+        substeps = substeps_for(control_period, timestep)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs

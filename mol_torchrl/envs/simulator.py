@@ -43,6 +43,14 @@ for _name, _size in FEATURES:
     COLUMNS[_name] = slice(_start, _start + _size)
 
 
+def substeps_for(control_period: float, timestep: float) -> int:
+    """Physics steps per control step; the period must be a positive multiple of the timestep."""
+    substeps = round(control_period / timestep)
+    if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
+        raise ValueError(f"control_period={control_period} must be a positive multiple of timestep={timestep}.")
+    return substeps
+
+
 def rotation_matrices(quat: np.ndarray) -> np.ndarray:
     """[N, 3, 3] body-to-world rotations from [N, 4] unit quaternions (w, x, y, z)."""
     w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
