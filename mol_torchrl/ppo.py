@@ -167,7 +167,7 @@ def make_advantage(kind: str, critic: ValueOperator, gamma: float = 0.99, lmbda:
 
 
 def make_loss(actor: ProbabilisticActor, critic: ValueOperator, *, clip: float = 0.2, entropy_coeff: float = 0.0,
-              critic_coeff: float = 0.5) -> ClipPPOLoss:
+              critic_coeff: float = 0.5, critic_loss: str = "smooth_l1") -> ClipPPOLoss:
     """TorchRL's clipped PPO loss with the paper's clip of 0.2; advantages come precomputed."""
     return ClipPPOLoss(
         actor,
@@ -176,6 +176,6 @@ def make_loss(actor: ProbabilisticActor, critic: ValueOperator, *, clip: float =
         entropy_bonus=entropy_coeff > 0,
         entropy_coeff=entropy_coeff,
         critic_coeff=critic_coeff,
-        loss_critic_type="smooth_l1",
+        loss_critic_type=critic_loss,
         normalize_advantage=True,
     )

@@ -65,6 +65,8 @@ class Config:
     advantage: str = "gae"  # gae | nstep (the paper's n-step return, n = 4)
     nstep: int = 4
     entropy_coeff: float = 0.0
+    reward_scale: float = 1.0  # the learner's rewards are multiplied by this (values stay O(1) with e.g. 0.02)
+    critic_loss: str = "smooth_l1"  # smooth_l1 | l2
     reward: str = "paper"  # paper | exp_kernel (the probe's tracking kernel; fitness stays the paper's)
     crossover: str = "0.5,0.3,0.0"  # NSGA-II / MOEA/D schedules: values at the generations of schedule_at
     mutation: str = "0.8,0.6,0.4"
@@ -125,6 +127,8 @@ def validate(cfg: Config) -> None:
         (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
         (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
         (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
+        (cfg.reward_scale > 0, f"--reward-scale {cfg.reward_scale}: expected > 0"),
+        (cfg.critic_loss in ("smooth_l1", "l2"), f"--critic-loss {cfg.critic_loss!r}: expected 'smooth_l1' or 'l2'"),
         (_rerun_ok(cfg.rerun), f"--rerun {cfg.rerun!r}: expected off, spawn, serve or save:PATH"),
         (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
     ]
@@ -242,7 +246,7 @@ def main(argv: list[str] | None = None) -> dict:
     actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
                                             device=cfg.device)
     advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
-    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff)
+    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff, critic_loss=cfg.critic_loss)
     optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr)
     rollouts_total = math.ceil(cfg.total_simulations / n)
     progress = Progress()
@@ -262,7 +266,7 @@ def main(argv: list[str] | None = None) -> dict:
     # ---- training
     bar = tqdm(total=rollouts_total * n, initial=progress.rollouts * n, unit="sim",
                desc=f"{cfg.curriculum}/{cfg.scenario}")
-    timer = {"collect": 0.0, "ppo": 0.0, "curriculum": 0.0}
+    timer = {"collect": 0.0, "ppo": 0.0, "curriculum": 0.0, "viewer": 0.0}
     start = last = time.perf_counter()
     for rollout in collector:
         now = time.perf_counter()
@@ -272,6 +276,9 @@ def main(argv: list[str] | None = None) -> dict:
         for group in optim.param_groups:
             group["lr"] = cfg.lr if simulations <= cfg.lr_drop_at else cfg.lr_late
         norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
+        mean_reward = float(batch["next", "reward"].mean())
+        if cfg.reward_scale != 1.0:
+            batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
         flat = batch.reshape(-1)
         losses = []
         for _ in range(cfg.updates_per_rollout):
@@ -291,7 +298,7 @@ def main(argv: list[str] | None = None) -> dict:
         nxt = batch["next"]
         row = {
             "rollout": progress.rollouts, "generation": rollout.generation, "simulations": simulations,
-            "mean_reward": float(nxt["reward"].mean()),
+            "mean_reward": mean_reward,
             "falls": int(nxt["terminated"].sum()),
             "std": float(batch["scale"].mean()),
             **{f"reward/{k}": float(nxt["reward_terms", k].mean()) for k in REWARD_TERMS},
@@ -305,7 +312,9 @@ def main(argv: list[str] | None = None) -> dict:
         progress.history.append(row)
         for key, value in row.items():
             logger.log_scalar(key, value, step=simulations)
+        tick = time.perf_counter()
         log_to_viewer(stream, env, curriculum, rollout, row, simulations, progress.rollouts * cfg.episode_steps)
+        timer["viewer"] += time.perf_counter() - tick
         elapsed = time.perf_counter() - start
         bar.update(n)
         bar.set_postfix(gen=rollout.generation, reward=f"{row['mean_reward']:.3f}",
