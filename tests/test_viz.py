@@ -111,7 +111,7 @@ def test_a_failing_viewer_warns_once_and_training_goes_on(tmp_path):
             raise ConnectionError("viewer closed")
 
         def set_time(self, *args, **kwargs):
-            pass
+            return None
 
     stream.rec = Broken()
     with pytest.warns(UserWarning, match="Rerun streaming stopped .*viewer closed.*training goes on"):

@@ -209,8 +209,8 @@ class RerunStream:
         if self.enabled:
             try:
                 self.rec.flush()
-            except Exception:  # noqa: BLE001
-                pass
+            except Exception:  # the viewer is gone: nothing left to flush
+                self.enabled = False
 
     def close(self) -> None:
         self.flush()
