@@ -26,26 +26,23 @@ def random_rollout(scenario, steps=150, num_envs=16, control_period=0.02):
     return env, torch.stack(joint_pos), torch.stack(applied), torch.stack(actions), stand
 
 
+CONFINED = {
+    "limited": lambda name: name.endswith("hip_abduction"),  # the 4 hip abduction joints
+    "back": lambda name: name.startswith("H"),  # the 6 hind-leg joints
+}
+
+
 @pytest.mark.parametrize("control_period", [0.02, 0.1])
-def test_limited_confines_hip_abduction(control_period):
-    env, joint_pos, _, _, stand = random_rollout("limited", control_period=control_period)
-    locked = [k for k, name in enumerate(JOINT_NAMES) if name.endswith("hip_abduction")]
+@pytest.mark.parametrize("scenario, count", [("limited", 4), ("back", 6)])
+def test_confined_joints_stay_within_one_degree(scenario, count, control_period):
+    env, joint_pos, _, _, stand = random_rollout(scenario, control_period=control_period)
+    locked = [k for k, name in enumerate(JOINT_NAMES) if CONFINED[scenario](name)]
     free = [k for k in range(12) if k not in locked]
     offset = (joint_pos - stand).abs()
+    assert len(locked) == count
     assert offset[..., locked].max() <= ONE_DEGREE + 1e-6
     assert offset[..., free].max() > math.radians(10)  # the other joints do move
     assert env.unstable_total == 0
-
-
-@pytest.mark.parametrize("control_period", [0.02, 0.1])
-def test_back_confines_every_hind_leg_joint(control_period):
-    env, joint_pos, _, _, stand = random_rollout("back", control_period=control_period)
-    hind = [k for k, name in enumerate(JOINT_NAMES) if name.startswith("H")]
-    front = [k for k in range(12) if k not in hind]
-    offset = (joint_pos - stand).abs()
-    assert len(hind) == 6
-    assert offset[..., hind].max() <= ONE_DEGREE + 1e-6
-    assert offset[..., front].max() > math.radians(10)
 
 
 def test_run_zeroes_weak_actions():

@@ -25,6 +25,12 @@ from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.pareto import check_objectives
 
 
+def check_population_size(population_size) -> None:
+    """Raise a clear error unless ``population_size`` is a positive integer."""
+    if isinstance(population_size, bool) or not isinstance(population_size, int) or population_size <= 0:
+        raise ValueError(f"population_size={population_size!r}: expected a positive integer.")
+
+
 class Curriculum(abc.ABC):
     """Base class: population size, command space, generator, device, generation counter.
 
@@ -45,8 +51,7 @@ class Curriculum(abc.ABC):
         seed: int | None = None,
         device: torch.device | str = "cpu",
     ):
-        if isinstance(population_size, bool) or not isinstance(population_size, int) or population_size <= 0:
-            raise ValueError(f"population_size={population_size!r}: expected a positive integer.")
+        check_population_size(population_size)
         if num_objectives < 1:
             raise ValueError(f"num_objectives={num_objectives}: expected at least 1.")
         self.space = space or CommandSpace()

@@ -21,7 +21,7 @@ import math
 import torch
 from tensordict import TensorDict
 
-from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
+from mol_torchrl.curriculum.base import Curriculum, check_population_size, td_or_none, to_state
 from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.operators import PAPER_CROSSOVER, PAPER_MUTATION, PAPER_STRENGTH, Schedule, make_offspring
 
@@ -97,8 +97,7 @@ class MOEADCurriculum(Curriculum):
         seed: int | None = None,
         device: torch.device | str = "cpu",
     ):
-        if isinstance(population_size, bool) or not isinstance(population_size, int) or population_size <= 0:
-            raise ValueError(f"population_size={population_size!r}: expected a positive integer.")
+        check_population_size(population_size)  # before the base class: it picks the partitions
         self.partitions = partitions or partitions_for(population_size, num_objectives)
         weights = das_dennis(self.partitions, num_objectives)
         super().__init__(space, weights.shape[0], num_objectives=num_objectives, seed=seed, device=device)
