@@ -28,7 +28,7 @@ from mol_torchrl.trials import run_trial  # noqa: E402
 METHODS = ("nsga2", "moead", "adr", "random")
 SCENARIOS = ("nominal", "limited", "back", "run")
 PRESETS = {
-    # 4 methods x 2 scenarios x 3 seeds of ~4 minutes each (2 cores): about 1.6 hours
+    # 4 methods x 2 scenarios x 3 seeds of 3 000 simulations (~3 minutes each alone on 2 cores)
     "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
                       trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6"),
     # the paper: ten trials of 45 000 simulations per method and scenario
@@ -97,10 +97,10 @@ def main(argv=None) -> list[dict]:
 
     out = Path(args.out)
     jobs = []
-    for variant, variant_args in variants.items():
-        for method in methods:
+    for variant, variant_args in variants.items():  # seed-major: a run cut short still covers every method
+        for seed in seeds:
             for scenario in scenarios:
-                for seed in seeds:
+                for method in methods:
                     label = method if not variant else f"{method}:{variant}"
                     name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
                     trial = out / "trials" / name

@@ -51,7 +51,7 @@ class Config:
     total_simulations: int = 45_000  # simulations of episode_steps steps, all envs together
     rollouts_per_generation: int = 6  # R
     updates_per_rollout: int = 2  # U: PPO epochs over each rollout
-    minibatches: int = 16  # per update (ours: the paper does not say; 4 learned far slower)
+    minibatches: int = 64  # per update (the paper does not say): 312 samples each; 16 and 4 learned slower
     episode_steps: int = 400
     control_period: float = 0.02  # the paper: 0.1
     std: str = "learned"  # the paper: "fixed"
@@ -249,6 +249,9 @@ def main(argv: list[str] | None = None) -> dict:
     loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff, critic_loss=cfg.critic_loss)
     optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr)
     rollouts_total = math.ceil(cfg.total_simulations / n)
+    # what the loss reads once advantages are in: indexing only these keeps a minibatch cheap
+    loss_keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
+    loss_keys += ["advantage", "value_target", "state_value"]
     progress = Progress()
     logger = CSVLogger(exp_name="logs", log_dir=str(out))
 
@@ -279,12 +282,11 @@ def main(argv: list[str] | None = None) -> dict:
         mean_reward = float(batch["next", "reward"].mean())
         if cfg.reward_scale != 1.0:
             batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
-        flat = batch.reshape(-1)
         losses = []
         for _ in range(cfg.updates_per_rollout):
             with torch.no_grad():
-                advantage(batch)
-            flat = batch.reshape(-1)
+                advantage(batch)  # with the critic of this update
+            flat = batch.select(*loss_keys, strict=False).reshape(-1)
             for idx in torch.randperm(flat.shape[0]).chunk(cfg.minibatches):
                 terms = loss_module(flat[idx])
                 total = terms["loss_objective"] + terms["loss_critic"] + terms.get("loss_entropy", 0.0)

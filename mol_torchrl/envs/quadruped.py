@@ -16,6 +16,8 @@ from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim, substeps_for
 
+BACKENDS = ("cpu", "warp")
+
 # the policy's observation: the first features of QuadrupedSim.features_block()
 OBSERVATION_LAYOUT = FEATURES[:6]
 OBSERVATION_DIM = sum(size for _, size in OBSERVATION_LAYOUT)
@@ -37,7 +39,12 @@ class QuadrupedEnv(EnvBase):
 
     Keyword Args:
         seed: seed of the reset noise.
-        device: where the output tensors live (physics always runs on the CPU).
+        device: where the output tensors live. With ``backend="cpu"`` the physics runs on the CPU
+            whatever the device; with ``backend="warp"`` it runs on this device (``"cuda"``, or
+            Warp's slow ``"cpu"`` device, for tests).
+        backend: ``"cpu"`` (MuJoCo's ``mujoco.batch``, default) or ``"warp"`` (mujoco-warp:
+            physics, observations and flags stay on the device as torch tensors; needs the
+            ``warp`` extra).
         model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract).
         control_period: seconds per control step: 0.02 (default) or the paper's 0.1.
         timestep: physics timestep in seconds; ``control_period`` must be a multiple of it.
@@ -48,7 +55,7 @@ class QuadrupedEnv(EnvBase):
         reset_noise: half-width of the uniform reset noise on joint angles and velocities.
         fall_tilt_degrees: a tilt of the base's up axis beyond this ends the episode.
         fall_height: a base below this height (m) ends the episode; a base contact always does.
-        nthread: threads of MuJoCo's pool (default: all cores).
+        nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
         joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
             follow our naming.
 
@@ -67,6 +74,7 @@ class QuadrupedEnv(EnvBase):
         *,
         seed: int | None = None,
         device: torch.device | str = "cpu",
+        backend: str = "cpu",
         model_path: str | Path | None = None,
         control_period: float = 0.02,
         timestep: float = 0.005,
@@ -85,6 +93,10 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
         if episode_steps <= 0:
             raise ValueError(f"episode_steps={episode_steps} must be a positive integer.")
+        if backend not in BACKENDS:
+            raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
+        if torch.device(device).type == "cuda" and not torch.cuda.is_available():
+            raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
         substeps = substeps_for(control_period, timestep)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
@@ -100,20 +112,20 @@ class QuadrupedEnv(EnvBase):
             foot_geoms=foot_geoms,
             keyframe=keyframe,
         )
-        self.sim = QuadrupedSim(
-            self.quadruped,
-            num_envs,
-            scenario=self.scenario,
-            substeps=substeps,
-            action_scale=action_scale,
-            reset_noise=reset_noise,
-            fall_tilt_degrees=fall_tilt_degrees,
-            fall_height=fall_height,
-            nthread=os.cpu_count() if nthread is None else nthread,
-        )
-        self._steps = np.zeros(num_envs, dtype=np.int64)
+        self.backend = backend
+        common = dict(scenario=self.scenario, substeps=substeps, action_scale=action_scale, reset_noise=reset_noise,
+                      fall_tilt_degrees=fall_tilt_degrees, fall_height=fall_height)
+        if backend == "warp":
+            from mol_torchrl.envs.warp_simulator import WarpQuadrupedSim
+
+            self.sim = WarpQuadrupedSim(self.quadruped, num_envs, device=self.device, seed=seed, **common)
+            self._steps = torch.zeros(num_envs, dtype=torch.long, device=self.device)
+        else:
+            self.sim = QuadrupedSim(self.quadruped, num_envs, nthread=os.cpu_count() if nthread is None else nthread,
+                                    **common)
+            self._steps = np.zeros(num_envs, dtype=np.int64)
         self._make_specs()
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(seed)  # the cpu backend's reset noise (warp: the sim's generator)
 
     # ---------------------------------------------------------------- specs
     def _make_specs(self) -> None:
@@ -148,26 +160,27 @@ class QuadrupedEnv(EnvBase):
     # ---------------------------------------------------------------- observation
     def _output(self, unstable: np.ndarray, terminal: bool) -> TensorDict:
         """The output tensordict of the current state, every observation key a view of one new
-        tensor; with ``terminal``, the reward and the done flags of a step too."""
-        block_np = self.sim.features_block()
-        block = torch.from_numpy(block_np)
+        tensor; with ``terminal``, the reward and the done flags of a step too. The sim's arrays
+        are numpy (cpu backend) or device tensors (warp): ``torch.as_tensor`` copies neither."""
+        raw = self.sim.features_block()
+        block = torch.as_tensor(raw)
         source = {"observation": block[:, :OBSERVATION_DIM]}
         source.update({key: block[:, cols] for key, cols in _EXTRA_KEYS.items()})
-        unstable_t = torch.from_numpy(unstable).reshape(-1, 1)
+        unstable_t = torch.as_tensor(unstable).reshape(-1, 1)
         source["unstable"] = unstable_t
         if terminal:
-            terminated = torch.from_numpy(self.sim.fallen(block_np)).reshape(-1, 1) & ~unstable_t
-            truncated = torch.from_numpy(self._steps >= self.episode_steps).reshape(-1, 1) | unstable_t
+            terminated = torch.as_tensor(self.sim.fallen(raw)).reshape(-1, 1) & ~unstable_t
+            truncated = torch.as_tensor(self._steps >= self.episode_steps).reshape(-1, 1) | unstable_t
             source.update(
-                reward=torch.zeros(self.num_envs, 1),
+                reward=torch.zeros(self.num_envs, 1, device=block.device),
                 terminated=terminated,
                 truncated=truncated,
                 done=terminated | truncated,
             )
         else:
-            flags = torch.zeros(self.num_envs, 1, dtype=torch.bool)
+            flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=block.device)
             source.update(terminated=flags, truncated=flags.clone(), done=flags.clone())
-        if self.device.type != "cpu":
+        if block.device != self.device:
             source = {key: value.to(self.device, non_blocking=True) for key, value in source.items()}
         # every value is built here with the right shape and device: skip TensorDict's checks
         return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
@@ -176,7 +189,8 @@ class QuadrupedEnv(EnvBase):
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
-            mask = tensordict.get("_reset").reshape(-1).cpu().numpy()
+            mask = tensordict.get("_reset").reshape(-1)
+            mask = mask.cpu().numpy() if self.backend == "cpu" else mask.to(self.device)
             if mask.all():
                 mask = None
         self.sim.reset(mask, rng=self._rng)
@@ -187,20 +201,26 @@ class QuadrupedEnv(EnvBase):
         action = tensordict.get("action")
         if action.shape != (self.num_envs, 12):
             raise ValueError(f"action has shape {tuple(action.shape)}; expected ({self.num_envs}, 12).")
-        action = action.detach().cpu().numpy()
-        if not np.isfinite(action).all():
-            bad = np.flatnonzero(~np.isfinite(action).all(1)).tolist()
+        finite = torch.isfinite(action).all(1)
+        if not bool(finite.all()):
+            bad = torch.nonzero(~finite).reshape(-1).tolist()
             raise ValueError(f"action holds NaN or inf values in envs {bad}; expected finite values in [-1, 1].")
+        action = action.detach().cpu().numpy() if self.backend == "cpu" else action.detach()
         unstable = self.sim.step(action)
         self._steps += 1
         return self._output(unstable, terminal=True)
 
     def _set_seed(self, seed: int | None) -> None:
         self._rng = np.random.default_rng(seed)
+        if self.backend == "warp":
+            self.sim.set_seed(seed)
 
     def rng_state(self) -> dict:
-        """The reset-noise generator's state (for checkpoints)."""
-        return self._rng.bit_generator.state
+        """The reset-noise generator's state (for checkpoints; JSON-serialisable)."""
+        return self.sim.rng_state() if self.backend == "warp" else self._rng.bit_generator.state
 
     def set_rng_state(self, state: dict) -> None:
-        self._rng.bit_generator.state = state
+        if self.backend == "warp":
+            self.sim.set_rng_state(state)
+        else:
+            self._rng.bit_generator.state = state

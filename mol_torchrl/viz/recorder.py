@@ -24,7 +24,8 @@ class TrackedStates(Transform):
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        self.frames.append(self._sim().qpos[self.env_ids].copy())
+        qpos = self._sim().qpos[self.env_ids]  # numpy (cpu backend) or a device tensor (warp)
+        self.frames.append(qpos.copy() if isinstance(qpos, np.ndarray) else qpos.double().cpu().numpy())
         return next_tensordict
 
     def take(self) -> np.ndarray:

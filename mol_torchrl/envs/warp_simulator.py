@@ -1,0 +1,242 @@
+"""Batched quadruped simulation on mujoco-warp: the physics on a CUDA GPU (or Warp's CPU device).
+
+:class:`WarpQuadrupedSim` is :class:`~mol_torchrl.envs.simulator.QuadrupedSim`'s counterpart:
+the same actions-to-targets mapping, resets, fall and instability rules and feature block, with
+every array a torch view of mujoco-warp's own device memory (``wp.to_torch``: no copy, no trip
+through the host). Nothing in a step synchronises with the host, so a CUDA step is a handful of
+kernel launches; the substeps of a control step are captured once as a CUDA graph.
+
+Warp simulates in float32 (MuJoCo's C engine in float64), so the two backends agree closely, not
+bit for bit (``tests/test_warp.py`` states the tolerance).
+"""
+
+from __future__ import annotations
+
+import torch
+
+from mol_torchrl.envs.model import QuadrupedModel
+from mol_torchrl.envs.scenarios import Scenario
+from mol_torchrl.envs.simulator import COLUMNS
+
+# MuJoCo's C engine resets a simulation whose qpos, qvel or qacc is NaN, inf or beyond 1e10
+# (mjMAXVAL); mujoco-warp does not check, so this backend does it in torch after each control step.
+_MAX_VALUE = 1e10
+
+
+def import_warp():
+    """warp and mujoco_warp, or an error that says how to get them."""
+    try:
+        import mujoco_warp
+        import warp
+    except ImportError as err:
+        raise ImportError(
+            f"backend='warp' needs mujoco-warp and warp-lang ({err}); install them with "
+            "`pip install -e '.[warp]'`, or use backend='cpu'."
+        ) from None
+    return warp, mujoco_warp
+
+
+def warp_device(device: torch.device) -> str:
+    """The Warp device of a torch device, with a clear error when it is not usable."""
+    if device.type == "cuda":
+        if not torch.cuda.is_available():
+            raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu' (Warp's CPU "
+                               "device, slow) or backend='cpu'.")
+        return f"cuda:{device.index if device.index is not None else torch.cuda.current_device()}"
+    if device.type == "cpu":
+        return "cpu"
+    raise ValueError(f"device={str(device)!r}: the warp backend runs on 'cuda' or 'cpu'.")
+
+
+class WarpQuadrupedSim:
+    """N simulations of one quadruped model on mujoco-warp, stepped together.
+
+    Same arguments and methods as :class:`~mol_torchrl.envs.simulator.QuadrupedSim`, on torch
+    tensors of ``device``; ``reset`` draws its noise from a torch generator on that device.
+
+    Args:
+        nconmax, njmax: contacts and constraint rows allocated per world (mujoco-warp preallocates).
+    """
+
+    def __init__(
+        self,
+        model: QuadrupedModel,
+        num_envs: int,
+        *,
+        scenario: Scenario,
+        substeps: int,
+        action_scale: float,
+        reset_noise: float,
+        device: torch.device | str = "cuda",
+        seed: int | None = None,
+        fall_tilt_degrees: float = 60.0,
+        fall_height: float = 0.12,
+        nconmax: int = 48,
+        njmax: int = 192,
+    ):
+        wp, mjw = import_warp()
+        self._wp, self._mjw = wp, mjw
+        self.device = torch.device(device)
+        self._wp_device = warp_device(self.device)
+        if not 0 < fall_tilt_degrees <= 180:
+            raise ValueError(f"fall_tilt_degrees={fall_tilt_degrees} must lie in (0, 180].")
+        self.model = model
+        self.num_envs = num_envs
+        self.scenario = scenario
+        self.substeps = substeps
+        self.action_scale = action_scale
+        self.reset_noise = reset_noise
+        self._min_up_z = float(torch.cos(torch.deg2rad(torch.tensor(fall_tilt_degrees, dtype=torch.float64))))
+        self.fall_height = fall_height
+        with wp.ScopedDevice(self._wp_device):
+            self.m = mjw.put_model(model.mj)
+            self.d = mjw.make_data(model.mj, nworld=num_envs, nconmax=nconmax, njmax=njmax)
+            self._key = wp.zeros(num_envs, dtype=int)
+        # torch views of warp's arrays: writing them writes the simulation
+        self.qpos = wp.to_torch(self.d.qpos)
+        self.qvel = wp.to_torch(self.d.qvel)
+        self.qacc = wp.to_torch(self.d.qacc)
+        self.ctrl = wp.to_torch(self.d.ctrl)
+        self.sensordata = wp.to_torch(self.d.sensordata)
+        self._keys = wp.to_torch(self._key)
+        as_t = lambda a, dtype=torch.long: torch.as_tensor(a, dtype=dtype, device=self.device)  # noqa: E731
+        self._act_idx, self._qpos_idx, self._dof_idx = as_t(model.act_idx), as_t(model.qpos_idx), as_t(model.dof_idx)
+        self._stand = as_t(model.stand, torch.float32)
+        self._ctrl_low, self._ctrl_high = as_t(model.ctrl_low, torch.float32), as_t(model.ctrl_high, torch.float32)
+        self._joint_low, self._joint_high = as_t(model.joint_low, torch.float32), as_t(model.joint_high, torch.float32)
+        self._generator = torch.Generator(device=self.device)
+        self.set_seed(seed)
+        self.last_action = torch.zeros(num_envs, 12, device=self.device)
+        self.unstable_total = 0  # unstable simulations reset since construction
+        self._graph = None  # the captured substeps (CUDA only)
+        self.reset()
+
+    # ---------------------------------------------------------------- actions and stepping
+    def applied_action(self, action: torch.Tensor) -> torch.Tensor:
+        """What the robot gets from ``action``: clipped to [-1, 1], then the scenario's dead zone."""
+        action = action.to(self.device, torch.float32).clamp(-1.0, 1.0)
+        deadzone = self.scenario.action_deadzone
+        if deadzone > 0:
+            action = torch.where(action.abs() < deadzone, torch.zeros_like(action), action)
+        return action
+
+    def _substeps(self) -> None:
+        for _ in range(self.substeps):
+            self._mjw.step(self.m, self.d)
+
+    def _advance(self) -> None:
+        wp = self._wp
+        with wp.ScopedDevice(self._wp_device):
+            if self.device.type != "cuda":
+                self._substeps()
+                return
+            # one graph launch instead of substeps x dozens of kernel launches; torch's stream first
+            wp.synchronize_stream(wp.stream_from_torch(torch.cuda.current_stream(self.device)))
+            if self._graph is None:
+                self._substeps()  # compiles every kernel before capture
+                with wp.ScopedCapture() as capture:
+                    self._substeps()
+                self._graph = capture.graph
+            else:
+                wp.capture_launch(self._graph)
+            wp.synchronize_device(self._wp_device)
+
+    def step(self, action: torch.Tensor) -> torch.Tensor:
+        """Apply ``action`` [N, 12] for one control period. Returns the bool mask [N] of the
+        simulations that went unstable; those are already reset to a fresh start."""
+        self.last_action = self.applied_action(action)
+        target = (self._stand + self.action_scale * self.last_action).clamp(self._ctrl_low, self._ctrl_high)
+        self.ctrl[:, self._act_idx] = target
+        self._advance()
+        state = torch.cat((self.qpos, self.qvel, self.qacc), dim=1)
+        unstable = ~torch.isfinite(state).all(1) | (state.abs() > _MAX_VALUE).any(1)
+        if self.device.type != "cuda" or bool(unstable.any()):  # CUDA: one host sync per step, a bool
+            count = int(unstable.sum())
+            if count:
+                self.unstable_total += count
+                self.reset(unstable)
+        return unstable
+
+    # ---------------------------------------------------------------- resets
+    def reset(self, mask: torch.Tensor | None = None, rng=None) -> None:
+        """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
+        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity.
+        ``rng`` is ignored: the noise comes from this sim's torch generator on the device."""
+        n = self.num_envs
+        mask = torch.ones(n, dtype=torch.bool, device=self.device) if mask is None else torch.as_tensor(
+            mask, dtype=torch.bool, device=self.device
+        ).reshape(n)
+        keyframe = self.model.keyframe
+        self._keys.copy_(torch.where(mask, keyframe, -1))  # worlds with key -1 are left alone
+        with self._wp.ScopedDevice(self._wp_device):
+            self._mjw.reset_data_keyframe(self.m, self.d, self._key)
+        if self.reset_noise > 0:
+            u = lambda *shape: (torch.rand(*shape, generator=self._generator, device=self.device) * 2 - 1)  # noqa: E731
+            joints = self.qpos[:, self._qpos_idx] + self.reset_noise * u(n, 12)
+            joints = torch.maximum(torch.minimum(joints, self._joint_high), self._joint_low)
+            self.qpos[:, self._qpos_idx] = torch.where(mask[:, None], joints, self.qpos[:, self._qpos_idx])
+            self.qvel.copy_(torch.where(mask[:, None], self.reset_noise * u(*self.qvel.shape), self.qvel))
+        self.last_action = torch.where(mask[:, None], torch.zeros_like(self.last_action), self.last_action)
+        self.forward()
+
+    def forward(self) -> None:
+        """Recompute derived quantities (sensors included) of the current qpos and qvel."""
+        with self._wp.ScopedDevice(self._wp_device):
+            self._mjw.forward(self.m, self.d)
+
+    # ---------------------------------------------------------------- features
+    def features_block(self) -> torch.Tensor:
+        """Every feature of ``FEATURES``, side by side in one new float32 tensor [N, 76] on the device."""
+        r = rotation_matrices(self.qpos[:, 3:7])
+        lin_vel = torch.einsum("nji,nj->ni", r, self.qvel[:, 0:3])  # R^T v: world -> body
+        joint_pos = self.qpos[:, self._qpos_idx]
+        return torch.cat(
+            (
+                lin_vel,
+                self.qvel[:, 3:6],
+                -r[:, 2, :],
+                joint_pos - self._stand,
+                self.qvel[:, self._dof_idx],
+                self.last_action,
+                lin_vel[:, :2],
+                self.qvel[:, 5:6],
+                self.qpos[:, 2:3],
+                r[:, :, 2],
+                joint_pos,
+            ),
+            dim=1,
+        ).float()
+
+    def fallen(self, block: torch.Tensor) -> torch.Tensor:
+        """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
+        up_z, height = block[:, COLUMNS["up"].stop - 1], block[:, COLUMNS["base_height"].start]
+        return (up_z < self._min_up_z) | (height < self.fall_height) | self.base_contact()
+
+    def base_contact(self) -> torch.Tensor:
+        """Bool [N]: the base touches something (from the ``base_touch`` sensor, if the model has it)."""
+        if self.model.base_touch_adr is None:
+            return torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
+        return self.sensordata[:, self.model.base_touch_adr] > 0
+
+    # ---------------------------------------------------------------- state
+    def set_seed(self, seed: int | None) -> None:
+        self._generator.manual_seed(seed if seed is not None else int(torch.seed()))
+
+    def rng_state(self) -> dict:
+        return {"torch_generator": self._generator.get_state().tolist()}
+
+    def set_rng_state(self, state: dict) -> None:
+        self._generator.set_state(torch.tensor(state["torch_generator"], dtype=torch.uint8))
+
+
+def rotation_matrices(quat: torch.Tensor) -> torch.Tensor:
+    """[N, 3, 3] body-to-world rotations from [N, 4] unit quaternions (w, x, y, z)."""
+    w, x, y, z = quat.unbind(-1)
+    return torch.stack(
+        (
+            torch.stack((1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)), -1),
+            torch.stack((2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)), -1),
+            torch.stack((2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)), -1),
+        ),
+        -2,
+    )

@@ -1,0 +1,84 @@
+"""The mujoco-warp backend, on Warp's CPU device (slow: the first step compiles for about half a
+minute, then kernels are cached under ~/.cache/warp). Skipped where the ``warp`` extra is missing."""
+
+import numpy as np
+import pytest
+import torch
+from torchrl.envs.utils import check_env_specs
+
+pytest.importorskip("mujoco_warp")
+pytest.importorskip("warp")
+
+from mol_torchrl.envs import QuadrupedEnv  # noqa: E402
+
+# float32 (warp) against float64 (MuJoCo C) over 50 control steps (1 s, 200 physics steps) of
+# gait-like targets, one robot falling: measured max gap 4.7e-6 here; contacts can amplify
+# rounding, so the bar leaves a margin of 20x
+QPOS_TOLERANCE = 1e-4  # rad or m, max over envs, steps and coordinates
+
+
+@pytest.fixture(scope="module")
+def pair():
+    cpu = QuadrupedEnv(4, seed=0)
+    warp = QuadrupedEnv(4, seed=0, backend="warp", device="cpu")
+    return cpu, warp
+
+
+def test_same_specs_and_keys(pair):
+    cpu, warp = pair
+    assert warp.observation_spec == cpu.observation_spec
+    assert warp.action_spec == cpu.action_spec and warp.done_spec == cpu.done_spec
+    check_env_specs(warp)
+
+
+def test_qpos_trajectories_match_the_cpu_backend_over_50_control_steps(pair):
+    cpu, warp = pair
+    td_cpu, td_warp = cpu.reset(), warp.reset()
+    # the same initial states: the cpu backend's noisy starts copied into warp's worlds
+    warp.sim.qpos.copy_(torch.from_numpy(cpu.sim.qpos))
+    warp.sim.qvel.copy_(torch.from_numpy(cpu.sim.qvel))
+    warp.sim.forward()
+    gen = torch.Generator().manual_seed(0)
+    t = torch.arange(50, dtype=torch.float64)[:, None, None] * cpu.control_period
+    phase = torch.rand(1, 4, 12, generator=gen, dtype=torch.float64) * 2 * np.pi
+    actions = (0.4 * torch.sin(2 * np.pi * 2.0 * t + phase)).float()  # smooth, gait-like targets [50, 4, 12]
+    errors = []
+    for step in range(50):
+        a = actions[step]
+        out_cpu, out_warp = cpu.step(td_cpu.set("action", a)), warp.step(td_warp.set("action", a))
+        td_cpu, td_warp = out_cpu["next"], out_warp["next"]
+        errors.append(np.abs(warp.sim.qpos.double().numpy() - cpu.sim.qpos).max())
+        assert torch.equal(td_cpu["done"], td_warp["done"]), f"step {step}: falls differ"
+    errors = np.array(errors)
+    print(f"max |qpos_warp - qpos_cpu| per 10 steps: {errors.reshape(5, 10).max(1).round(5).tolist()}")
+    assert errors.max() < QPOS_TOLERANCE, f"max |qpos_warp - qpos_cpu| = {errors.max():.4f} (step {errors.argmax()})"
+    # the robots really moved: the comparison is not of two statues
+    assert np.abs(cpu.sim.qpos[:, 7:] - cpu.quadruped.stand).max() > 0.1
+    obs_gap = (td_warp["observation"] - td_cpu["observation"]).abs().max()
+    assert obs_gap < 1e-2, f"observation gap {obs_gap:.3g}"
+
+
+def test_partial_reset_and_instability_are_handled_on_the_device(pair):
+    _, warp = pair
+    td = warp.reset()
+    td = warp.step(td.set("action", torch.zeros(4, 12)))["next"]
+    before = warp.sim.qpos.clone()
+    warp.sim.qvel[2, 0] = float("nan")  # env 2 blows up during the next step
+    out = warp.step(td.set("action", torch.zeros(4, 12)))["next"]
+    assert out["unstable"].reshape(-1).tolist() == [False, False, True, False]
+    assert out["truncated"][2] and not out["terminated"][2]
+    assert torch.isfinite(warp.sim.qpos).all() and warp.unstable_total >= 1
+    mask = torch.tensor([True, False, False, False])
+    kept = warp.sim.qpos[1].clone()
+    warp.reset(out.set("_reset", mask[:, None]))
+    assert torch.equal(warp.sim.qpos[1], kept)
+    assert (warp.sim.qpos[0, 7:] - torch.as_tensor(warp.quadruped.stand, dtype=torch.float32)).abs().max() <= 0.05 + 1e-6
+    assert not torch.equal(warp.sim.qpos[0], before[0])
+
+
+def test_unavailable_device_or_backend_is_refused():
+    with pytest.raises(ValueError, match="backend='gpu'"):
+        QuadrupedEnv(2, backend="gpu")
+    if not torch.cuda.is_available():
+        with pytest.raises(RuntimeError, match="no CUDA device"):
+            QuadrupedEnv(2, backend="warp", device="cuda")
