@@ -19,6 +19,11 @@ speed drifts on a shared machine; (c) and (d) are each measured beside (b+r) wit
 simulation alive. Figures go to benchmarks/README.md.
 
     python benchmarks/env_throughput.py [--sizes 1 16 64 256] [--rounds 5]
+
+With ``--warp`` it measures instead the mujoco-warp backend on ``--device`` (a GPU) against the CPU
+backend, both QuadrupedEnv with random actions at the same N, interleaved likewise:
+
+    python benchmarks/env_throughput.py --warp --device cuda --sizes 1024 4096 16384
 """
 
 from __future__ import annotations
@@ -165,6 +170,43 @@ class GymAsync:
         self.env.close()
 
 
+class OnBackend:
+    """QuadrupedEnv with random actions on a backend; actions are made on the env's device."""
+
+    def __init__(self, n, backend, device):
+        self.name = f"QuadrupedEnv backend={backend} device={device}"
+        self.env = QuadrupedEnv(n, seed=0, backend=backend, device=device)
+        self.actions = random_actions(n).to(device)
+        self.td = self.env.reset()
+        self.device = torch.device(device)
+
+    def run(self, steps):
+        td = self.td
+        for t in range(steps):
+            td["action"] = self.actions[t % 64]
+            td, nxt = self.env.step_and_maybe_reset(td)
+            td = nxt
+        if self.device.type == "cuda":
+            torch.cuda.synchronize(self.device)
+        self.td = td
+
+
+def measure_warp(sizes, rounds, device) -> tuple[str, list[str]]:
+    """The warp backend on ``device`` against the CPU backend at each N (0.02 s control period)."""
+    rows = []
+    for n in sizes:
+        warp, cpu = OnBackend(n, "warp", device), OnBackend(n, "cpu", "cpu")
+        rates = measure([warp, cpu], rounds)
+        rows.append((n, rates[warp] * n, rates[cpu] * n))
+        print(f"N={n:6d} warp {rates[warp] * n:12,.0f} env-steps/s  cpu {rates[cpu] * n:10,.0f}  "
+              f"ratio {rates[warp] / rates[cpu]:.1f}x", flush=True)
+        del warp, cpu
+    name = torch.cuda.get_device_name(device) if torch.device(device).type == "cuda" else "Warp's CPU device"
+    table = ["| N | warp env steps/s | cpu backend env steps/s | warp / cpu |", "|---|---|---|---|"]
+    table += [f"| {n} | {w:,.0f} | {c:,.0f} | {w / c:.1f}x |" for n, w, c in rows]
+    return name, table
+
+
 def measure(methods, rounds):
     """Steps/s of each method: median over ``rounds`` interleaved blocks of ~BLOCK_SECONDS."""
     steps = {}
@@ -187,8 +229,16 @@ def main() -> None:
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64, 256])
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md")
+    parser.add_argument("--warp", action="store_true", help="the mujoco-warp backend against the cpu backend")
+    parser.add_argument("--device", default="cuda", help="the warp backend's device (with --warp)")
     args = parser.parse_args()
     torch.set_num_threads(1)  # MuJoCo's pool owns the cores
+    if args.warp:
+        card, table = measure_warp(args.sizes, args.rounds, args.device)
+        if not args.no_write:
+            write_section("env_throughput_warp", f"Card: {card}; CPU backend on {os.cpu_count()} cores of the same "
+                          "machine; 0.02 s control period, random actions, auto-reset.\n\n" + "\n".join(table))
+        return
 
     rows, versus = [], []
     for period in (0.02, 0.1):

@@ -7,6 +7,7 @@ the reward curves go to benchmarks/results/learning_curves.png and the figures t
 benchmarks/README.md.
 
     python benchmarks/learning.py [--runs nsga2:0 nsga2:1 random:0] [--extra "--advantage nstep"]
+    python benchmarks/learning.py --backend warp --device cuda --runs nsga2:0 --section learning_warp
 """
 
 from __future__ import annotations
@@ -34,6 +35,8 @@ def main() -> None:
     parser.add_argument("--runs", nargs="+", default=["nsga2:0", "nsga2:1", "random:0"], help="curriculum:seed")
     parser.add_argument("--preset", default="quick")
     parser.add_argument("--scenario", default="nominal")
+    parser.add_argument("--backend", default="cpu", choices=["cpu", "warp"], help="the physics backend")
+    parser.add_argument("--device", default="cpu", help="the recipe's --device (cuda with the warp backend)")
     parser.add_argument("--extra", default="", help="more recipe flags, quoted")
     parser.add_argument("--out", default="runs/learning")
     parser.add_argument("--section", default="learning", help="the benchmarks/README.md section to write")
@@ -47,7 +50,7 @@ def main() -> None:
         if not metrics_file.exists():
             command = [sys.executable, str(ROOT / "recipes" / "ppo_mol.py"), "--preset", args.preset,
                        "--curriculum", curriculum, "--scenario", args.scenario, "--seed", seed, "--out", str(out),
-                       *shlex.split(args.extra)]
+                       "--backend", args.backend, "--device", args.device, *shlex.split(args.extra)]
             if (out / "checkpoints").exists():
                 command.append("--resume")
             print("$", " ".join(command), flush=True)

@@ -34,7 +34,7 @@ from tqdm import tqdm
 
 from mol_torchrl.curriculum import CURRICULA, CommandSpace, Schedule, fast_non_dominated_sort
 from mol_torchrl.curriculum.collector import CurriculumCollector
-from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
+from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_population, plot_reward_curve
 from mol_torchrl.ppo import make_actor_critic, make_advantage, make_loss
@@ -73,7 +73,8 @@ class Config:
     strength: str = "0.1,0.05,0.01"
     schedule_at: str = "0,50,100"
     max_grad_norm: float = 1.0
-    device: str = "cpu"
+    device: str = "cpu"  # where tensors live: networks, curriculum, transform (and the physics with warp)
+    backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
     out: str = "runs/ppo_mol"
     resume: bool = False
     rerun: str = "off"
@@ -124,6 +125,11 @@ def validate(cfg: Config) -> None:
         (cfg.updates_per_rollout >= 1, f"--updates-per-rollout {cfg.updates_per_rollout}: expected >= 1"),
         (cfg.minibatches >= 1, f"--minibatches {cfg.minibatches}: expected >= 1"),
         (cfg.episode_steps >= 2, f"--episode-steps {cfg.episode_steps}: expected >= 2"),
+        (cfg.backend in BACKENDS, f"--backend {cfg.backend!r}: expected one of {list(BACKENDS)}"),
+        (cfg.backend == "warp" or not cfg.device.startswith("cuda") or torch.cuda.is_available(),
+         f"--device {cfg.device!r}: torch sees no CUDA device"),
+        (cfg.backend == "cpu" or cfg.device.startswith(("cuda", "cpu")),
+         f"--device {cfg.device!r}: the warp backend runs on cuda or cpu"),
         (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
         (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
         (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
@@ -193,7 +199,7 @@ class Progress:
 
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
-                        episode_steps=cfg.episode_steps, device=cfg.device)
+                        episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend)
     reward = TrackingRewardConfig(kind=cfg.reward)
     env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
     if tracked:

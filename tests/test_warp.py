@@ -72,7 +72,8 @@ def test_partial_reset_and_instability_are_handled_on_the_device(pair):
     kept = warp.sim.qpos[1].clone()
     warp.reset(out.set("_reset", mask[:, None]))
     assert torch.equal(warp.sim.qpos[1], kept)
-    assert (warp.sim.qpos[0, 7:] - torch.as_tensor(warp.quadruped.stand, dtype=torch.float32)).abs().max() <= 0.05 + 1e-6
+    stand = torch.as_tensor(warp.quadruped.stand, dtype=torch.float32)
+    assert (warp.sim.qpos[0, 7:] - stand).abs().max() <= warp.sim.reset_noise + 1e-6
     assert not torch.equal(warp.sim.qpos[0], before[0])
 
 
@@ -82,3 +83,32 @@ def test_unavailable_device_or_backend_is_refused():
     if not torch.cuda.is_available():
         with pytest.raises(RuntimeError, match="no CUDA device"):
             QuadrupedEnv(2, backend="warp", device="cuda")
+
+
+def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+    import ppo_mol
+
+    metrics = ppo_mol.main(["--preset", "smoke", "--backend", "warp", "--device", "cpu", "--out", str(tmp_path)])
+    assert metrics["simulations"] == 48 and (tmp_path / "metrics.json").exists()
+    assert 0 < metrics["grid_mean_distance"] < 2 * metrics["standing_still_distance"]
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device here")
+def test_cuda_backend_matches_the_cpu_backend():
+    cpu = QuadrupedEnv(64, seed=0)
+    gpu = QuadrupedEnv(64, seed=0, backend="warp", device="cuda")
+    td_cpu, td_gpu = cpu.reset(), gpu.reset()
+    gpu.sim.qpos.copy_(torch.from_numpy(cpu.sim.qpos))
+    gpu.sim.qvel.copy_(torch.from_numpy(cpu.sim.qvel))
+    gpu.sim.forward()
+    actions = torch.rand(50, 64, 12, generator=torch.Generator().manual_seed(0)) * 0.5 - 0.25
+    for step in range(50):
+        td_cpu = cpu.step(td_cpu.set("action", actions[step]))["next"]
+        td_gpu = gpu.step(td_gpu.set("action", actions[step].cuda()))["next"]
+    assert td_gpu["observation"].device.type == "cuda"
+    gap = np.abs(gpu.sim.qpos.double().cpu().numpy() - cpu.sim.qpos).max()
+    assert gap < QPOS_TOLERANCE * 10, f"max |qpos_cuda - qpos_cpu| = {gap:.3g}"

@@ -3,14 +3,17 @@
 :class:`WarpQuadrupedSim` is :class:`~mol_torchrl.envs.simulator.QuadrupedSim`'s counterpart:
 the same actions-to-targets mapping, resets, fall and instability rules and feature block, with
 every array a torch view of mujoco-warp's own device memory (``wp.to_torch``: no copy, no trip
-through the host). Nothing in a step synchronises with the host, so a CUDA step is a handful of
-kernel launches; the substeps of a control step are captured once as a CUDA graph.
+through the host). On CUDA, warp works on its own stream ordered against torch's current stream
+by events (no host wait), and the substeps of a control step are captured once as a CUDA graph;
+a step synchronises with the host once, to learn whether any simulation went unstable.
 
 Warp simulates in float32 (MuJoCo's C engine in float64), so the two backends agree closely, not
 bit for bit (``tests/test_warp.py`` states the tolerance).
 """
 
 from __future__ import annotations
+
+from contextlib import contextmanager
 
 import torch
 
@@ -33,6 +36,7 @@ def import_warp():
             f"backend='warp' needs mujoco-warp and warp-lang ({err}); install them with "
             "`pip install -e '.[warp]'`, or use backend='cpu'."
         ) from None
+    warp.config.log_level = warp.LOG_WARNING  # no line per compiled or loaded module
     return warp, mujoco_warp
 
 
@@ -88,7 +92,8 @@ class WarpQuadrupedSim:
         self.reset_noise = reset_noise
         self._min_up_z = float(torch.cos(torch.deg2rad(torch.tensor(fall_tilt_degrees, dtype=torch.float64))))
         self.fall_height = fall_height
-        with wp.ScopedDevice(self._wp_device):
+        self._stream = None if self.device.type != "cuda" else wp.Stream(self._wp_device)
+        with self._scope():
             self.m = mjw.put_model(model.mj)
             self.d = mjw.make_data(model.mj, nworld=num_envs, nconmax=nconmax, njmax=njmax)
             self._key = wp.zeros(num_envs, dtype=int)
@@ -124,22 +129,32 @@ class WarpQuadrupedSim:
         for _ in range(self.substeps):
             self._mjw.step(self.m, self.d)
 
-    def _advance(self) -> None:
+    @contextmanager
+    def _scope(self):
+        """Run warp work on this sim's device; on CUDA, on its own stream, after torch's pending
+        work and before torch's next (the stream waits on each other through events)."""
         wp = self._wp
         with wp.ScopedDevice(self._wp_device):
-            if self.device.type != "cuda":
-                self._substeps()
+            if self._stream is None:
+                yield
                 return
-            # one graph launch instead of substeps x dozens of kernel launches; torch's stream first
-            wp.synchronize_stream(wp.stream_from_torch(torch.cuda.current_stream(self.device)))
-            if self._graph is None:
-                self._substeps()  # compiles every kernel before capture
-                with wp.ScopedCapture() as capture:
+            torch_stream = wp.stream_from_torch(torch.cuda.current_stream(self.device))
+            self._stream.wait_stream(torch_stream)
+            with wp.ScopedStream(self._stream, sync_enter=False):
+                yield
+            torch_stream.wait_stream(self._stream)
+
+    def _advance(self) -> None:
+        with self._scope():
+            if self._stream is None:
+                self._substeps()
+            elif self._graph is None:  # one graph launch instead of substeps x dozens of kernel launches
+                self._substeps()  # the first run compiles every kernel, which a capture cannot
+                with self._wp.ScopedCapture(stream=self._stream) as capture:
                     self._substeps()
                 self._graph = capture.graph
             else:
-                wp.capture_launch(self._graph)
-            wp.synchronize_device(self._wp_device)
+                self._wp.capture_launch(self._graph, stream=self._stream)
 
     def step(self, action: torch.Tensor) -> torch.Tensor:
         """Apply ``action`` [N, 12] for one control period. Returns the bool mask [N] of the
@@ -168,7 +183,7 @@ class WarpQuadrupedSim:
         ).reshape(n)
         keyframe = self.model.keyframe
         self._keys.copy_(torch.where(mask, keyframe, -1))  # worlds with key -1 are left alone
-        with self._wp.ScopedDevice(self._wp_device):
+        with self._scope():
             self._mjw.reset_data_keyframe(self.m, self.d, self._key)
         if self.reset_noise > 0:
             u = lambda *shape: (torch.rand(*shape, generator=self._generator, device=self.device) * 2 - 1)  # noqa: E731
@@ -181,7 +196,7 @@ class WarpQuadrupedSim:
 
     def forward(self) -> None:
         """Recompute derived quantities (sensors included) of the current qpos and qvel."""
-        with self._wp.ScopedDevice(self._wp_device):
+        with self._scope():
             self._mjw.forward(self.m, self.d)
 
     # ---------------------------------------------------------------- features
