@@ -112,3 +112,21 @@ def test_cuda_backend_matches_the_cpu_backend():
     assert td_gpu["observation"].device.type == "cuda"
     gap = np.abs(gpu.sim.qpos.double().cpu().numpy() - cpu.sim.qpos).max()
     assert gap < QPOS_TOLERANCE * 10, f"max |qpos_cuda - qpos_cpu| = {gap:.3g}"
+
+
+@pytest.mark.parametrize("scenario", ["limited", "back", "run"])
+def test_scenarios_match_the_cpu_backend_under_random_actions(scenario):
+    cpu = QuadrupedEnv(4, scenario, seed=1)
+    warp = QuadrupedEnv(4, scenario, seed=1, backend="warp", device="cpu")
+    td_cpu, td_warp = cpu.reset(), warp.reset()
+    warp.sim.qpos.copy_(torch.from_numpy(cpu.sim.qpos))
+    warp.sim.qvel.copy_(torch.from_numpy(cpu.sim.qvel))
+    warp.sim.forward()
+    actions = torch.rand(50, 4, 12, generator=torch.Generator().manual_seed(1)) * 2 - 1
+    gap = 0.0
+    for step in range(50):
+        td_cpu = cpu.step(td_cpu.set("action", actions[step]))["next"]
+        td_warp = warp.step(td_warp.set("action", actions[step]))["next"]
+        gap = max(gap, float(np.abs(warp.sim.qpos.double().numpy() - cpu.sim.qpos).max()))
+        assert torch.equal(td_cpu["done"], td_warp["done"]), f"step {step}: falls differ"
+    assert gap < QPOS_TOLERANCE, f"{scenario}: max |qpos_warp - qpos_cpu| = {gap:.3g}"
