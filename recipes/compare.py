@@ -30,7 +30,7 @@ SCENARIOS = ("nominal", "limited", "back", "run")
 PRESETS = {
     # 4 methods x 2 scenarios x 3 seeds of 3 000 simulations (~3 minutes each alone on 2 cores)
     "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
-                      trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6"),
+                      trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6 --reward paper"),
     # the paper: ten trials of 45 000 simulations per method and scenario
     "paper": dict(scenarios=list(SCENARIOS), seeds=list(range(10)), trial_preset=None, trial_args=""),
     # ablations on nominal with NSGA-II (5 seeds each in the paper)

@@ -7,8 +7,10 @@
 
 *All the paper's settings (45 000 simulations of 400 steps, lr 3e-4 then 1e-4 from 30 000
 simulations, gamma 0.99, clip 0.2, R = 6 rollouts and U = 2 updates per generation, 50 commands)
-except two that a probe measured not to learn on a comparable robot: a 0.02 s control period and
-a learned exploration std. ``--preset paper`` restores the paper's 0.1 s and fixed std 0.5.
+except three measured not to learn here: a 0.02 s control period and a learned exploration std
+(a probe on a comparable robot), and the RL reward's tracking part, the exponential kernel of
+legged_gym instead of eq. (1)'s angle and magnitude terms (benchmarks/README.md, "learning"; the
+fitness of the curriculum stays eq. (1)'s). ``--preset paper`` restores all three.
 
 One generation: the curriculum asks n commands; each of the n envs holds one for R rollouts of a
 whole simulation; PPO updates U times after each rollout; the last rollout's per-command results
@@ -67,7 +69,7 @@ class Config:
     entropy_coeff: float = 0.0
     reward_scale: float = 1.0  # the learner's rewards are multiplied by this (values stay O(1) with e.g. 0.02)
     critic_loss: str = "smooth_l1"  # smooth_l1 | l2
-    reward: str = "paper"  # paper | exp_kernel (the probe's tracking kernel; fitness stays the paper's)
+    reward: str = "exp_kernel"  # exp_kernel (legged_gym's tracking kernel) | paper (eq. 1); fitness: eq. 1 always
     crossover: str = "0.5,0.3,0.0"  # NSGA-II / MOEA/D schedules: values at the generations of schedule_at
     mutation: str = "0.8,0.6,0.4"
     strength: str = "0.1,0.05,0.01"
@@ -85,7 +87,7 @@ PRESETS = {
     "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
                   updates_per_rollout=1, minibatches=2, lr_drop_at=32),
     "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
-    "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep"),
+    "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
 }
 
 
