@@ -52,7 +52,8 @@ def test_smoke_every_scenario(tmp_path, scenario):
 
 def test_paper_preset_settings():
     cfg = ppo_mol.parse_config(["--preset", "paper"])
-    assert (cfg.control_period, cfg.std, cfg.init_std, cfg.advantage, cfg.reward) == (0.1, "fixed", 0.5, "nstep", "paper")
+    paper = (cfg.control_period, cfg.std, cfg.init_std, cfg.advantage, cfg.reward)
+    assert paper == (0.1, "fixed", 0.5, "nstep", "paper")
     assert (cfg.total_simulations, cfg.lr, cfg.lr_late, cfg.lr_drop_at, cfg.gamma, cfg.clip) == (
         45_000, 3e-4, 1e-4, 30_000, 0.99, 0.2)
     assert (cfg.rollouts_per_generation, cfg.updates_per_rollout, cfg.num_envs, cfg.episode_steps) == (6, 2, 50, 400)
