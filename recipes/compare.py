@@ -1,7 +1,7 @@
 """Reproduce the paper's comparison: methods x scenarios x seeds of recipes/ppo_mol.py, locally or
 on a Ray cluster, then tables, Welch t-tests and figures.
 
-    python recipes/compare.py --preset cpu-small                       # a few hours on 2 cores
+    python recipes/compare.py --preset cpu-small                       # ~1.5-2 hours on 2 cores
     python recipes/compare.py --preset paper --backend ray --address auto   # ten trials, 45 000 simulations
     python recipes/compare.py --methods nsga2 random --scenarios nominal --seeds 0 1 --trial-preset smoke
 
@@ -28,7 +28,8 @@ from mol_torchrl.trials import run_trial  # noqa: E402
 METHODS = ("nsga2", "moead", "adr", "random")
 SCENARIOS = ("nominal", "limited", "back", "run")
 PRESETS = {
-    # 4 methods x 2 scenarios x 3 seeds of 3 000 simulations (~3 minutes each alone on 2 cores)
+    # 4 methods x 2 scenarios x 3 seeds of 3 000 simulations: measured 109 trial-minutes on 2 cores
+    # (3 minutes a trial alone); too short to learn to walk (benchmarks/README.md, compare_cpu_small)
     "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
                       trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6 --reward paper"),
     # the paper: ten trials of 45 000 simulations per method and scenario
