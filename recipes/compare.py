@@ -32,7 +32,8 @@ PRESETS = {
     # (3 minutes a trial alone); too short to learn to walk (benchmarks/README.md, compare_cpu_small)
     "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
                       trial_args="--total-simulations 3000 --lr-drop-at 2000 --schedule-at 0,3,6 --reward paper"),
-    # the paper: ten trials of 45 000 simulations per method and scenario
+    # the paper: ten trials of 45 000 simulations per method and scenario, with the recipe's defaults
+    # (which learn here: 0.02 s, learned std, kernel RL reward); cpu-small pins eq. (1), as it was run
     "paper": dict(scenarios=list(SCENARIOS), seeds=list(range(10)), trial_preset=None, trial_args=""),
     # ablations on nominal with NSGA-II (5 seeds each in the paper)
     "ablation-mutation": dict(methods=["nsga2"], scenarios=["nominal"], seeds=list(range(5)), trial_preset=None,
