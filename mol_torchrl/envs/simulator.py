@@ -43,6 +43,25 @@ for _name, _size in FEATURES:
     COLUMNS[_name] = slice(_start, _start + _size)
 
 
+def feature_parts(qpos, qvel, rotation, lin_vel, qpos_idx, dof_idx, stand, last_action) -> tuple:
+    """The arrays of ``FEATURES`` in order, from numpy arrays or torch tensors alike (both
+    backends concatenate these, so the column layout lives here only)."""
+    joint_pos = qpos[:, qpos_idx]
+    return (
+        lin_vel,
+        qvel[:, 3:6],
+        -rotation[:, 2, :],
+        joint_pos - stand,
+        qvel[:, dof_idx],
+        last_action,
+        lin_vel[:, :2],
+        qvel[:, 5:6],
+        qpos[:, 2:3],
+        rotation[:, :, 2],
+        joint_pos,
+    )
+
+
 def substeps_for(control_period: float, timestep: float) -> int:
     """Physics steps per control step; the period must be a positive multiple of the timestep."""
     substeps = round(control_period / timestep)
@@ -163,24 +182,8 @@ class QuadrupedSim:
         m = self.model
         r = rotation_matrices(self.qpos[:, 3:7])
         lin_vel = np.einsum("nji,nj->ni", r, self.qvel[:, 0:3])  # R^T v: world -> body
-        joint_pos = self.qpos[:, m.qpos_idx]
-        return np.concatenate(
-            (
-                lin_vel,
-                self.qvel[:, 3:6],
-                -r[:, 2, :],
-                joint_pos - m.stand,
-                self.qvel[:, m.dof_idx],
-                self.last_action,
-                lin_vel[:, :2],
-                self.qvel[:, 5:6],
-                self.qpos[:, 2:3],
-                r[:, :, 2],
-                joint_pos,
-            ),
-            axis=1,
-            dtype=np.float32,
-        )
+        parts = feature_parts(self.qpos, self.qvel, r, lin_vel, m.qpos_idx, m.dof_idx, m.stand, self.last_action)
+        return np.concatenate(parts, axis=1, dtype=np.float32)
 
     def fallen(self, block: np.ndarray) -> np.ndarray:
         """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""

@@ -19,7 +19,7 @@ import torch
 
 from mol_torchrl.envs.model import QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
-from mol_torchrl.envs.simulator import COLUMNS
+from mol_torchrl.envs.simulator import COLUMNS, feature_parts
 
 # MuJoCo's C engine resets a simulation whose qpos, qvel or qacc is NaN, inf or beyond 1e10
 # (mjMAXVAL); mujoco-warp does not check, so this backend does it in torch after each control step.
@@ -204,23 +204,9 @@ class WarpQuadrupedSim:
         """Every feature of ``FEATURES``, side by side in one new float32 tensor [N, 76] on the device."""
         r = rotation_matrices(self.qpos[:, 3:7])
         lin_vel = torch.einsum("nji,nj->ni", r, self.qvel[:, 0:3])  # R^T v: world -> body
-        joint_pos = self.qpos[:, self._qpos_idx]
-        return torch.cat(
-            (
-                lin_vel,
-                self.qvel[:, 3:6],
-                -r[:, 2, :],
-                joint_pos - self._stand,
-                self.qvel[:, self._dof_idx],
-                self.last_action,
-                lin_vel[:, :2],
-                self.qvel[:, 5:6],
-                self.qpos[:, 2:3],
-                r[:, :, 2],
-                joint_pos,
-            ),
-            dim=1,
-        ).float()
+        parts = feature_parts(self.qpos, self.qvel, r, lin_vel, self._qpos_idx, self._dof_idx, self._stand,
+                              self.last_action)
+        return torch.cat(parts, dim=1).float()
 
     def fallen(self, block: torch.Tensor) -> torch.Tensor:
         """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
