@@ -70,6 +70,7 @@ class Config:
     reward_scale: float = 1.0  # the learner's rewards are multiplied by this (values stay O(1) with e.g. 0.02)
     critic_loss: str = "smooth_l1"  # smooth_l1 | l2
     reward: str = "exp_kernel"  # exp_kernel (legged_gym's tracking kernel) | paper (eq. 1); fitness: eq. 1 always
+    fall_penalty: float = 0.0  # subtracted from the RL reward on a fall (the paper: none)
     crossover: str = "0.5,0.3,0.0"  # NSGA-II / MOEA/D schedules: values at the generations of schedule_at
     mutation: str = "0.8,0.6,0.4"
     strength: str = "0.1,0.05,0.01"
@@ -136,6 +137,7 @@ def validate(cfg: Config) -> None:
         (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
         (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
         (cfg.reward_scale > 0, f"--reward-scale {cfg.reward_scale}: expected > 0"),
+        (cfg.fall_penalty >= 0, f"--fall-penalty {cfg.fall_penalty}: expected >= 0"),
         (cfg.critic_loss in ("smooth_l1", "l2"), f"--critic-loss {cfg.critic_loss!r}: expected 'smooth_l1' or 'l2'"),
         (_rerun_ok(cfg.rerun), f"--rerun {cfg.rerun!r}: expected off, spawn, serve or save:PATH"),
         (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
@@ -202,7 +204,7 @@ class Progress:
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend)
-    reward = TrackingRewardConfig(kind=cfg.reward)
+    reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty)
     env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer

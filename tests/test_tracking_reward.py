@@ -104,3 +104,19 @@ def test_bad_config_is_refused():
         TrackingRewardConfig(exponent=0)
     with pytest.raises(ValueError, match="command_scale"):
         TrackingRewardConfig(command_scale=(1.0, 0.0, 1.0))
+
+
+def test_fall_penalty_is_subtracted_after_the_floor_and_only_on_a_fall():
+    cfg = TrackingRewardConfig(kind="exp_kernel", fall_penalty=20.0)
+    # far off the command and tilted: the floored reward is 0, so only the penalty tells a fall apart
+    c, v = torch.tensor([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), torch.zeros(2, 3)
+    up, h = torch.tensor([[0.0, 0.7071, 0.7071]] * 2), torch.tensor([[0.15], [0.15]])
+    fell = torch.tensor([[True], [False]])
+    terms = tracking_reward(c, v, up, h, torch.zeros(2, 12), cfg, fell=fell)
+    assert float(terms["kernel"][0] + terms["negative"][0]) < 0  # the floor acts here
+    assert terms["fall"].flatten().tolist() == [-20.0, 0.0]
+    assert terms["reward"].flatten().tolist() == [-20.0, 0.0]
+    # the default (and eq. (1) as the paper states it) has no penalty, fall or not
+    assert float(tracking_reward(c, v, up, h, torch.zeros(2, 12), CFG, fell=fell)["reward"].min()) == 0.0
+    with pytest.raises(ValueError, match=r"fall_penalty=-1\.0; expected >= 0"):
+        TrackingRewardConfig(fall_penalty=-1.0)

@@ -12,7 +12,14 @@ from torchrl.envs.utils import check_env_specs
 
 from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedEnv
-from mol_torchrl.transforms import REWARD_TERMS, FixedCommands, UniformCommands, VelocityCommand, tracking_reward
+from mol_torchrl.transforms import (
+    REWARD_TERMS,
+    FixedCommands,
+    TrackingRewardConfig,
+    UniformCommands,
+    VelocityCommand,
+    tracking_reward,
+)
 
 
 def make_env(num_envs=4, seed=0, **kwargs):
@@ -129,3 +136,16 @@ def test_custom_command_space():
     c = env.reset()["command"]
     assert (c[:, 0].abs() <= 2).all() and (c[:, 1].abs() <= 0.5).all() and c[:, 0].abs().max() > 1.0
     assert env.transform.reward_config.command_scale == (2.0, 0.5, 1.0)
+
+
+def test_fall_penalty_lands_on_the_steps_that_end_in_a_fall():
+    env = TransformedEnv(
+        QuadrupedEnv(4, seed=0),
+        VelocityCommand(UniformCommands(seed=0), reward=TrackingRewardConfig(kind="exp_kernel", fall_penalty=5.0)),
+    )
+    flail = lambda td: td.set("action", torch.ones(*td.batch_size, 12))  # noqa: E731
+    nxt = env.rollout(80, flail, break_when_any_done=False)["next"]
+    fell = nxt["terminated"]
+    assert fell.any(), "flailing robots should fall"
+    assert torch.equal(nxt["reward_terms", "fall"], -5.0 * fell.float())
+    assert (nxt["reward"][fell] < 0).all() and (nxt["reward"][~fell] >= 0).all()

@@ -15,6 +15,9 @@ Every feature goes through eq. (1): ``r(v) = (1 - norm(v))^e`` when small is goo
   ``joint_velocity``: RMS joint speed, bounds [0, max_joint_speed].
 - Total = positive + negative, floored at 0. Falls end episodes, so a reward that could go negative
   would pay the policy to fall early; with the floor, staying alive never earns less than falling.
+- ``fall_penalty`` (0 by default, so eq. (1) is untouched): subtracted on the step that ends in a
+  fall, after the floor (legged_gym's termination reward). Where a command is out of reach the
+  floored reward is ~0 whether the robot stays up or not; the penalty makes falling cost there too.
 
 ``kind="exp_kernel"`` replaces the RL reward's positive part by the exponential tracking kernel
 of legged_gym / MuJoCo Playground, ``exp(-|v_xy - c_xy|^2 / sigma) + 0.5 exp(-(wz - c_wz)^2 /
@@ -59,12 +62,15 @@ class TrackingRewardConfig:
     nominal_height: float = 0.28
     height_tolerance: float = 0.1
     max_joint_speed: float = 10.0
+    fall_penalty: float = 0.0
 
     def __post_init__(self):
         if self.kind not in ("paper", "exp_kernel"):
             raise ValueError(f"kind={self.kind!r}; expected 'paper' or 'exp_kernel'.")
         if self.exponent <= 0:
             raise ValueError(f"exponent={self.exponent} must be > 0.")
+        if self.fall_penalty < 0:
+            raise ValueError(f"fall_penalty={self.fall_penalty}; expected >= 0 (it is subtracted on a fall).")
         if any(s <= 0 for s in self.command_scale):
             raise ValueError(f"command_scale={self.command_scale} must be positive in every dimension.")
 
@@ -108,8 +114,10 @@ def tracking_reward(
     base_height: torch.Tensor,
     joint_vel: torch.Tensor,
     cfg: TrackingRewardConfig = TrackingRewardConfig(),
+    fell: torch.Tensor | None = None,
 ) -> dict[str, torch.Tensor]:
-    """Every term of the reward, plus ``positive``, ``negative`` and ``reward`` (the total, >= 0)."""
+    """Every term of the reward, plus ``positive``, ``negative``, ``fall`` (``-fall_penalty`` where
+    ``fell``, else 0) and ``reward`` (the total: >= 0 except on a penalised fall)."""
     terms = positive_terms(command, velocity, cfg)
     terms.update(negative_terms(up, base_height, joint_vel, cfg))
     terms["positive"] = terms["angle"] + terms["magnitude"]
@@ -123,4 +131,8 @@ def tracking_reward(
         terms["reward"] = (terms["kernel"] + terms["negative"]).clamp_min(0.0)
     else:
         terms["reward"] = (terms["positive"] + terms["negative"]).clamp_min(0.0)
+    terms["fall"] = torch.zeros_like(terms["reward"])
+    if fell is not None and cfg.fall_penalty > 0:
+        terms["fall"] = -cfg.fall_penalty * fell.to(terms["reward"].dtype)
+    terms["reward"] = terms["reward"] + terms["fall"]
     return terms

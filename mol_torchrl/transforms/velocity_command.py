@@ -28,7 +28,7 @@ from torchrl.envs import Transform
 from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, tracking_reward
 
-REWARD_TERMS = ("angle", "magnitude", "positive", "upright", "height", "joint_velocity", "negative")
+REWARD_TERMS = ("angle", "magnitude", "positive", "upright", "height", "joint_velocity", "negative", "fall")
 EPISODE_STATS = ("mean_velocity", "steps", "positive", "reward", "fell")
 CommandSource = Callable[[int], torch.Tensor]  # num_envs -> [num_envs, 3] commands
 
@@ -154,6 +154,7 @@ class VelocityCommand(Transform):
             next_tensordict.get("base_height"),
             next_tensordict.get("joint_vel"),
             self.reward_config,
+            fell=next_tensordict.get("terminated"),
         )
         next_tensordict.set(self.command_key, command.clone())
         next_tensordict.set("reward", terms["reward"])
