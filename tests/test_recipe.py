@@ -117,3 +117,15 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     keys = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations")
     for key in keys:
         assert resumed[key] == reference[key], key
+
+
+def test_grid_reevaluation_reproduces_the_recipes_own_evaluation(tmp_path):
+    """benchmarks/grid_reevaluation.py, given the recipe's evaluation seed, gives its metrics.json."""
+    metrics = smoke(tmp_path, "--seed", "3")
+    script = ROOT / "benchmarks" / "grid_reevaluation.py"
+    result = subprocess.run([sys.executable, str(script), str(tmp_path), "--seeds", "10003", "10004", "--no-write"],
+                            capture_output=True, text=True, check=True)
+    row = next(line for line in result.stdout.splitlines() if line.startswith(f"| {tmp_path.parent.name}/"))
+    recorded, reevaluated = row.split("|")[2:4]
+    assert float(recorded) == pytest.approx(metrics["grid_mean_distance"], abs=5e-4)
+    assert float(reevaluated.split("/")[0]) == pytest.approx(metrics["grid_mean_distance"], abs=5e-4)

@@ -1,0 +1,82 @@
+"""Re-evaluate trained runs on the 125 grid under several reset-noise seeds.
+
+A run's ``metrics.json`` holds one evaluation (one 400-step episode per grid command, from one
+seed's noisy starts). This replays each run's final policy under other seeds, to tell the
+evaluation's own noise from the spread between training seeds, and splits the distance into
+episodes that stayed up and episodes that fell (a fall scores about the command's norm).
+
+    python benchmarks/grid_reevaluation.py runs/learning-v2/nsga2-nominal-seed0 runs/learning-v2/random-nominal-seed0
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import torch
+from torchrl.checkpoint import Checkpoint, CheckpointRotation
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import ppo_mol  # noqa: E402  (the run's config and env are the recipe's)
+
+from mol_torchrl.curriculum import CommandSpace  # noqa: E402
+from mol_torchrl.envs import OBSERVATION_DIM  # noqa: E402
+from mol_torchrl.metrics import command_grid, evaluate  # noqa: E402
+from mol_torchrl.ppo import make_actor_critic  # noqa: E402
+
+try:
+    from benchmarks.report import write_section
+except ImportError:
+    from report import write_section
+
+
+def load_policy(run: Path):
+    cfg = ppo_mol.Config(**{**json.loads((run / "config.json").read_text()), "resume": False})
+    env = ppo_mol.make_env(cfg, 125, seed=0)
+    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
+    Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
+    return cfg, actor
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("runs", nargs="+", type=Path, help="run directories of recipes/ppo_mol.py")
+    parser.add_argument("--seeds", nargs="+", type=int, default=[20_000, 20_001, 20_002, 20_003],
+                        help="reset-noise seeds of the evaluation envs (the recipe's own is 10 000 + its seed)")
+    parser.add_argument("--section", default="grid_reevaluation", help="the benchmarks/README.md section to write")
+    parser.add_argument("--no-write", action="store_true")
+    args = parser.parse_args()
+    for run in args.runs:
+        if not (run / "config.json").exists():
+            parser.error(f"{str(run)!r}: not a run directory (no config.json)")
+
+    grid = command_grid(CommandSpace())
+    rows = ["| run | recipe's evaluation | re-evaluations (one per seed) | mean +- std | falls (of 125) "
+            "| distance of episodes that stayed up / fell |", "|---|---|---|---|---|---|"]
+    for run in tqdm(args.runs, desc="runs"):
+        cfg, actor = load_policy(run)
+        results = [evaluate(actor, ppo_mol.make_env(cfg, 125, seed=seed), grid) for seed in args.seeds]
+        distance = torch.stack([r["distance"].flatten() for r in results])  # [seeds, 125]
+        fell = torch.stack([r["fell"].flatten() for r in results])
+        means = distance.mean(1)
+        recorded = json.loads((run / "metrics.json").read_text())["grid_mean_distance"]
+        rows.append(
+            f"| {run.parent.name}/{run.name} | {recorded:.3f} | {' / '.join(f'{m:.3f}' for m in means.tolist())} "
+            f"| {means.mean():.3f} +- {means.std():.3f} | {' / '.join(str(int(f)) for f in fell.sum(1).tolist())} "
+            f"| {distance[~fell].mean():.3f} / {distance[fell].mean() if fell.any() else float('nan'):.3f} |"
+        )
+    text = (f"Each run's final policy, deterministic, one episode per grid command, reset-noise seeds "
+            f"{', '.join(map(str, args.seeds))}.\n\n" + "\n".join(rows))
+    print(text)
+    if not args.no_write:
+        write_section(args.section, text)
+
+
+if __name__ == "__main__":
+    main()
