@@ -134,5 +134,5 @@ def tracking_reward(
     terms["fall"] = torch.zeros_like(terms["reward"])
     if fell is not None and cfg.fall_penalty > 0:
         terms["fall"] = -cfg.fall_penalty * fell.to(terms["reward"].dtype)
-    terms["reward"] = terms["reward"] + terms["fall"]
+        terms["reward"] = terms["reward"] + terms["fall"]
     return terms
