@@ -1,9 +1,16 @@
 """The paper's comparison, aggregated: per method and scenario mean +- std, Welch t-tests of each
-MOL variant against each baseline, relative error reductions, a markdown report and figures."""
+MOL method against each baseline and against the best baseline, relative error reductions, a
+markdown report and figures (distance bars, grid distance against simulations with std bands).
+
+A method is a label: ``nsga2``, ``moead``, ``adr``, ``random``, or a variant of one of them
+(``nsga2:P-08-S-10``, ``nsga2+magnitude``): a label counts as MOL when its algorithm (the part
+before ``:`` or ``+``) is NSGA-II or MOEA/D, as a baseline when it is ADR or Random.
+"""
 
 from __future__ import annotations
 
 import math
+import re
 from collections import defaultdict
 from pathlib import Path
 
@@ -15,7 +22,17 @@ from mol_torchrl.plots import plt
 MOL = ("nsga2", "moead")
 BASELINES = ("random", "adr")
 METRICS = (("grid_mean_distance", "grid distance"), ("population_mean_distance", "population distance"),
-           ("quadrant_density", "quadrant density"))
+           ("quadrant_density", "quadrant density"), ("grid_falls", "grid falls (of 125)"))
+LOWER_IS_BETTER = ("grid_mean_distance", "population_mean_distance", "grid_falls")
+
+
+def algorithm(method: str) -> str:
+    """The algorithm a method label runs: ``nsga2+magnitude`` -> ``nsga2``."""
+    return re.split(r"[:+]", method, maxsplit=1)[0]
+
+
+def is_mol(method: str) -> bool:
+    return algorithm(method) in MOL
 
 
 def group(trials: list[dict]) -> dict[tuple[str, str], list[dict]]:
@@ -28,103 +45,152 @@ def group(trials: list[dict]) -> dict[tuple[str, str], list[dict]]:
     return dict(out)
 
 
+def values(runs: list[dict], metric: str) -> np.ndarray:
+    return np.array([r["metrics"][metric] for r in runs], dtype=float)
+
+
 def summary(trials: list[dict]) -> dict[tuple[str, str], dict[str, tuple[float, float, int]]]:
     """(method, scenario) -> metric -> (mean, std (ddof 1), n)."""
     out = {}
     for key, runs in group(trials).items():
         out[key] = {}
         for metric, _ in METRICS:
-            values = np.array([r["metrics"][metric] for r in runs], dtype=float)
-            std = float(values.std(ddof=1)) if len(values) > 1 else 0.0
-            out[key][metric] = (float(values.mean()), std, len(values))
+            if not all(metric in r["metrics"] for r in runs):
+                continue
+            v = values(runs, metric)
+            out[key][metric] = (float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else 0.0, len(v))
     return out
 
 
+def welch(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+    """Welch's t-test (t, p), NaN where it is undefined (one run, or no spread on either side)."""
+    if len(x) > 1 and len(y) > 1 and (x.std() > 0 or y.std() > 0):
+        t, p = stats.ttest_ind(x, y, equal_var=False)
+        return float(t), float(p)
+    return math.nan, math.nan
+
+
 def welch_tests(trials: list[dict], metric: str = "grid_mean_distance") -> list[dict]:
-    """Each MOL variant against each baseline, per scenario: Welch's t-test on ``metric`` and the
-    relative error reduction (baseline mean - MOL mean) / baseline mean, as the paper reports."""
+    """Each MOL method against each baseline and against the best baseline (lowest mean), per
+    scenario: Welch's t-test on ``metric`` and the relative error reduction
+    (baseline mean - MOL mean) / baseline mean, as the paper reports."""
     groups, rows = group(trials), []
-    scenarios = sorted({s for _, s in groups})
-    for scenario in scenarios:
-        for mol in MOL:
-            for base in BASELINES:
-                a, b = groups.get((mol, scenario)), groups.get((base, scenario))
-                if not a or not b:
-                    continue
-                x = np.array([r["metrics"][metric] for r in a])
-                y = np.array([r["metrics"][metric] for r in b])
-                if len(x) > 1 and len(y) > 1 and (x.std() > 0 or y.std() > 0):
-                    t, p = stats.ttest_ind(x, y, equal_var=False)
-                else:
-                    t, p = math.nan, math.nan
-                rows.append({"scenario": scenario, "mol": mol, "baseline": base, "metric": metric,
-                             "mol_mean": float(x.mean()), "baseline_mean": float(y.mean()),
-                             "reduction": float((y.mean() - x.mean()) / y.mean()), "t": float(t), "p": float(p)})
+    for scenario in sorted({s for _, s in groups}):
+        mols = sorted(m for m, s in groups if s == scenario and is_mol(m))
+        bases = [b for b in BASELINES if (b, scenario) in groups]
+        if not bases:
+            continue
+        best = min(bases, key=lambda b: values(groups[(b, scenario)], metric).mean())
+        for mol in mols:
+            x = values(groups[(mol, scenario)], metric)
+            for base in [*bases, "best baseline"]:
+                name = best if base == "best baseline" else base
+                y = values(groups[(name, scenario)], metric)
+                t, p = welch(x, y)
+                rows.append({"scenario": scenario, "mol": mol, "baseline": name, "best": base == "best baseline",
+                             "metric": metric, "mol_mean": float(x.mean()), "baseline_mean": float(y.mean()),
+                             "reduction": float((y.mean() - x.mean()) / y.mean()), "t": t, "p": p,
+                             "n": (len(x), len(y))})
     return rows
 
 
 def report(trials: list[dict], title: str) -> str:
     """A markdown report: the summary table and the t-tests on both distances."""
     s = summary(trials)
+    shown = [(m, label) for m, label in METRICS if any(m in v for v in s.values())]
     lines = [f"# {title}", "", f"{len(trials)} trials.", "",
-             "| method | scenario | n | " + " | ".join(label for _, label in METRICS) + " |",
-             "|---|---|---|" + "---|" * len(METRICS)]
+             "| method | scenario | n | " + " | ".join(label for _, label in shown) + " |",
+             "|---|---|---|" + "---|" * len(shown)]
     for (method, scenario), metrics in sorted(s.items(), key=lambda kv: (kv[0][1], kv[0][0])):
         n = next(iter(metrics.values()))[2]
-        cells = " | ".join(f"{m:.3f} +- {sd:.3f}" for m, sd, _ in metrics.values())
+        cells = " | ".join(f"{metrics[m][0]:.3f} +- {metrics[m][1]:.3f}" if m in metrics else "-" for m, _ in shown)
         lines.append(f"| {method} | {scenario} | {n} | {cells} |")
     for metric, label in METRICS[:2]:
         lines += ["", f"## Welch t-tests on the {label} (lower is better)", "",
-                  "| scenario | MOL | baseline | MOL mean | baseline mean | error reduction | t | p |",
-                  "|---|---|---|---|---|---|---|---|"]
+                  "| scenario | MOL | baseline | n | MOL mean | baseline mean | error reduction | t | p |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for r in welch_tests(trials, metric):
-            lines.append(f"| {r['scenario']} | {r['mol']} | {r['baseline']} | {r['mol_mean']:.3f} | "
-                         f"{r['baseline_mean']:.3f} | {r['reduction']:+.0%} | {r['t']:.2f} | {r['p']:.3g} |")
+            base = f"{r['baseline']} (best)" if r["best"] else r["baseline"]
+            lines.append(f"| {r['scenario']} | {r['mol']} | {base} | {r['n'][0]} vs {r['n'][1]} | "
+                         f"{r['mol_mean']:.3f} | {r['baseline_mean']:.3f} | {r['reduction']:+.0%} | "
+                         f"{r['t']:.2f} | {r['p']:.3g} |")
     return "\n".join(lines) + "\n"
 
 
+def methods_in(trials: list[dict]) -> list[str]:
+    """The methods present, MOL first (the paper's order), then baselines, variants after their algorithm."""
+    present = sorted({t["method"] for t in trials})
+    order = {name: i for i, name in enumerate((*MOL, *BASELINES))}
+    return sorted(present, key=lambda m: (order.get(algorithm(m), len(order)), m != algorithm(m), m))
+
+
 def figures(trials: list[dict], out: Path) -> list[Path]:
-    """The paper's figures: distance bars (grid and population), density bars, reward curves with std bands."""
+    """Distance, density and falls bars per scenario; grid distance against simulations (the
+    evaluations during training) and reward curves, mean +- std over seeds."""
     out.mkdir(parents=True, exist_ok=True)
     s, groups = summary(trials), group(trials)
-    methods = [m for m in (*MOL, *BASELINES) if any(k[0] == m for k in s)]
+    methods = methods_in(trials)
     scenarios = sorted({k[1] for k in s})
     paths = []
     for metric, label in METRICS:
+        if not any(metric in v for v in s.values()):
+            continue
         fig, ax = plt.subplots(figsize=(7, 3.5), dpi=120)
         width = 0.8 / max(len(methods), 1)
         for i, method in enumerate(methods):
-            means = [s.get((method, sc), {}).get(metric, (np.nan, 0, 0))[0] for sc in scenarios]
-            stds = [s.get((method, sc), {}).get(metric, (0, 0, 0))[1] for sc in scenarios]
-            ax.bar(np.arange(len(scenarios)) + i * width, means, width, yerr=stds, capsize=3, label=method)
+            cell = [s.get((method, sc), {}).get(metric, (np.nan, 0.0, 0)) for sc in scenarios]
+            ax.bar(np.arange(len(scenarios)) + i * width, [c[0] for c in cell], width, yerr=[c[1] for c in cell],
+                   capsize=3, label=method)
         ax.set_xticks(np.arange(len(scenarios)) + width * (len(methods) - 1) / 2, scenarios)
         ax.set_ylabel(label)
-        ax.legend(fontsize=8)
+        ax.legend(fontsize=7)
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
         path = out / f"{metric}.png"
         fig.savefig(path)
         plt.close(fig)
         paths.append(path)
-    fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False)
-    for ax, scenario in zip(axes[0], scenarios):
-        for method in methods:
-            runs = groups.get((method, scenario))
-            if not runs:
-                continue
-            length = min(len(r["metrics"]["mean_reward_curve"]) for r in runs)
-            curves = np.array([r["metrics"]["mean_reward_curve"][:length] for r in runs])
-            mean, std = curves.mean(0), curves.std(0)
-            x = np.arange(1, length + 1)
-            ax.plot(x, mean, label=method, lw=1.2)
-            ax.fill_between(x, mean - std, mean + std, alpha=0.2)
-        ax.set_title(scenario)
-        ax.set_xlabel("rollout")
-        ax.grid(alpha=0.3)
-    axes[0][0].set_ylabel("mean reward per step")
-    axes[0][0].legend(fontsize=8)
-    fig.tight_layout()
-    path = out / "reward_curves.png"
-    fig.savefig(path)
-    plt.close(fig)
-    return [*paths, path]
+    for name, ylabel in (("eval_curves", "grid mean distance"), ("reward_curves", "mean reward per step")):
+        fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False)
+        drew = False
+        for ax, scenario in zip(axes[0], scenarios):
+            for method in methods:
+                runs = groups.get((method, scenario), [])
+                curve = _eval_curves(runs) if name == "eval_curves" else _reward_curves(runs)
+                if curve is None:
+                    continue
+                x, mean, std = curve
+                ax.plot(x, mean, label=f"{method} ({len(runs)})", lw=1.2)
+                ax.fill_between(x, mean - std, mean + std, alpha=0.15)
+                drew = True
+            ax.set_title(scenario)
+            ax.set_xlabel("simulations")
+            ax.grid(alpha=0.3)
+        axes[0][0].set_ylabel(ylabel)
+        axes[0][0].legend(fontsize=7)
+        fig.tight_layout()
+        path = out / f"{name}.png"
+        if drew:
+            fig.savefig(path)
+            paths.append(path)
+        plt.close(fig)
+    return paths
+
+
+def _eval_curves(runs: list[dict]):
+    curves = [r["metrics"].get("eval_curve") for r in runs]
+    if not runs or not all(curves):
+        return None
+    length = min(len(c) for c in curves)
+    x = np.array([p["simulations"] for p in curves[0][:length]])
+    y = np.array([[p["grid_distance"] for p in c[:length]] for c in curves])
+    return x, y.mean(0), y.std(0)
+
+
+def _reward_curves(runs: list[dict]):
+    if not runs:
+        return None
+    length = min(len(r["metrics"]["mean_reward_curve"]) for r in runs)
+    y = np.array([r["metrics"]["mean_reward_curve"][:length] for r in runs])
+    per_rollout = runs[0]["metrics"]["simulations"] / max(len(runs[0]["metrics"]["mean_reward_curve"]), 1)
+    return np.arange(1, length + 1) * per_rollout, y.mean(0), y.std(0)

@@ -8,6 +8,7 @@ from tensordict import TensorDict
 from torchrl.envs import EnvBase, ExplorationType, TransformedEnv, set_exploration_type
 
 from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.transforms.tracking_reward import positive_reward
 from mol_torchrl.transforms.velocity_command import VelocityCommand
 
 
@@ -79,7 +80,8 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
                 TensorDict(
                     command=chunk,
                     velocity=((nxt["velocity"] * alive).sum(1) / steps)[:k].cpu(),
-                    positive=((nxt["reward_terms", "positive"] * alive).sum(1) / steps)[:k].cpu(),
+                    positive=((positive_reward(rollout["command"], nxt["velocity"], transform.reward_config) * alive)
+                              .sum(1) / steps)[:k].cpu(),
                     fell=(nxt["terminated"] & alive).any(1)[:k].cpu(),
                     batch_size=[k],
                 )

@@ -25,6 +25,27 @@ def plot_reward_curve(rewards, envs_per_rollout: int, path: str | Path, title: s
     plt.close(fig)
 
 
+def plot_eval_curve(points: list[dict], standing_still: float, path: str | Path, title: str = "") -> None:
+    """The deterministic policy's grid distance (and falls) against simulations, from the
+    evaluations made during training; the standing-still distance for reference."""
+    fig, ax = plt.subplots(figsize=(6, 3.5), dpi=120)
+    if points:
+        x = [p["simulations"] for p in points]
+        ax.plot(x, [p["grid_distance"] for p in points], "o-", lw=1.2, ms=3, label="grid mean distance")
+        falls = ax.twinx()
+        falls.plot(x, [p["grid_falls"] for p in points], "s--", lw=0.8, ms=2, color="tab:red", alpha=0.6)
+        falls.set_ylabel("grid episodes fallen (of 125)", color="tab:red")
+    ax.axhline(standing_still, color="grey", lw=0.8, ls=":", label="standing still")
+    ax.set_xlabel("simulations")
+    ax.set_ylabel("grid mean distance")
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: str | Path, title: str = "") -> None:
     """The population in command space (vx, vy, yaw rate), coloured by Pareto rank."""
     fig = plt.figure(figsize=(5, 4.5), dpi=120)

@@ -15,14 +15,17 @@ from collections.abc import Sequence
 
 import torch
 from tensordict import TensorDictBase
-from tensordict.nn import AddStateIndependentNormalScale, TensorDictModule
+from tensordict.nn import AddStateIndependentNormalScale, TensorDictModuleBase
 from torch import nn
 from torchrl.data import Bounded
-from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor, ValueOperator
+from torchrl.envs.utils import ExplorationType, exploration_type
+from torchrl.modules import MLP, IndependentNormal, ProbabilisticActor
 from torchrl.objectives import ClipPPOLoss
 from torchrl.objectives.value import GAE
 
 POLICY_KEYS = ("observation", "command")
+LOG_PROB_KEY = "action_log_prob"  # where ProbabilisticActor, and so ClipPPOLoss, keep an action's log-probability
+_LOG_SQRT_2PI = math.log(math.sqrt(2 * math.pi))  # as torch.distributions.Normal.log_prob writes it
 
 
 class RunningNorm(nn.Module):
@@ -77,6 +80,55 @@ class NormalizedMLP(nn.Module):
         return self.head(out) if self.head is not None else out
 
 
+class KeyModule(TensorDictModuleBase):
+    """An ``nn.Module`` on tensordict keys: its inputs from ``in_keys``, its outputs set under
+    ``out_keys``. What ``TensorDictModule`` does, less its per-output conversion: tensordict 0.14's
+    ``TensorDictModule`` passes every output through ``TensorDict.from_any``, which searches
+    ``sys.path`` for pandas on each call when pandas is not imported (84 us per output here, measured
+    with ``benchmarks/training_throughput.py --isolate``), on every step and every minibatch."""
+
+    def __init__(self, module: nn.Module, in_keys: Sequence[str], out_keys: Sequence[str]):
+        super().__init__()
+        self.module, self.in_keys, self.out_keys = module, list(in_keys), list(out_keys)
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        out = self.module(*(tensordict.get(key) for key in self.in_keys))
+        for key, value in zip(self.out_keys, out if isinstance(out, tuple) else (out,)):
+            tensordict.set(key, value)
+        return tensordict
+
+
+class GaussianPolicy(TensorDictModuleBase):
+    """The actor's collection path in one module: the Gaussian's ``loc`` and ``scale`` from the
+    actor's network, an action drawn from it (its mean under a deterministic exploration type) and
+    the action's log-probability, set straight into the tensordict.
+
+    The same distribution as the :class:`ProbabilisticActor` the loss uses, drawn as it draws
+    (``Normal.rsample``: ``loc + scale * eps``, ``eps`` from ``normal_()``), with the log-density
+    written as ``Normal.log_prob`` writes it, summed over the action, from the same parameters: so
+    the same actions and log-probabilities, bit for bit. ``ProbabilisticActor`` spends three module calls and a
+    distribution object per step on it (1.07 against 0.58 ms at 50 envs, measured with
+    ``benchmarks/training_throughput.py --isolate``).
+    """
+
+    def __init__(self, net: nn.Module, in_keys: Sequence[str] = POLICY_KEYS):
+        super().__init__()
+        self.net = net
+        self.in_keys = list(in_keys)
+        self.out_keys = ["loc", "scale", "action", LOG_PROB_KEY]
+
+    def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
+        loc, scale = self.net(*(tensordict.get(key) for key in self.in_keys))
+        if exploration_type() == ExplorationType.RANDOM:  # collectors set it; otherwise the mean, as
+            action = loc + torch.empty_like(loc).normal_() * scale  # ProbabilisticActor's default
+        else:
+            action = loc
+        log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_2PI).sum(-1)
+        for key, value in zip(self.out_keys, (loc, scale, action, log_prob)):
+            tensordict.set(key, value)
+        return tensordict
+
+
 def make_actor_critic(
     action_spec: Bounded,
     observation_dim: int,
@@ -87,8 +139,9 @@ def make_actor_critic(
     std: str = "learned",
     init_std: float = 0.5,
     device: torch.device | str = "cpu",
-) -> tuple[ProbabilisticActor, ValueOperator, RunningNorm]:
-    """The actor (Gaussian around an MLP mean), the critic, and their shared input normaliser."""
+) -> tuple[ProbabilisticActor, KeyModule, RunningNorm]:
+    """The actor (Gaussian around an MLP mean), the critic, and their shared input normaliser.
+    ``collection_policy(actor)`` is the actor's one-module collection path."""
     if std not in ("learned", "fixed"):
         raise ValueError(f"std={std!r}; expected 'learned' or 'fixed'.")
     if init_std <= 0:
@@ -102,9 +155,7 @@ def make_actor_critic(
         else FixedNormalScale(init_std)
     )
     actor_mlp = MLP(in_features, action_dim, num_cells=list(actor_cells), activation_class=nn.ELU, device=device)
-    actor_module = TensorDictModule(
-        NormalizedMLP(norm, actor_mlp, scale), in_keys=list(POLICY_KEYS), out_keys=["loc", "scale"]
-    )
+    actor_module = KeyModule(NormalizedMLP(norm, actor_mlp, scale), POLICY_KEYS, ["loc", "scale"])
     actor = ProbabilisticActor(
         actor_module,
         in_keys=["loc", "scale"],
@@ -113,8 +164,13 @@ def make_actor_critic(
         spec=action_spec,
     )
     critic_mlp = MLP(in_features, 1, num_cells=list(critic_cells), activation_class=nn.ELU, device=device)
-    critic = ValueOperator(NormalizedMLP(norm, critic_mlp), in_keys=list(POLICY_KEYS))
+    critic = KeyModule(NormalizedMLP(norm, critic_mlp), POLICY_KEYS, ["state_value"])
     return actor, critic, norm
+
+
+def collection_policy(actor: ProbabilisticActor) -> GaussianPolicy:
+    """The one-module collection path of a :func:`make_actor_critic` actor, sharing its parameters."""
+    return GaussianPolicy(actor.module[0].module, in_keys=actor.module[0].in_keys)
 
 
 class NStepAdvantage(nn.Module):
@@ -126,7 +182,7 @@ class NStepAdvantage(nn.Module):
     as TorchRL's GAE does.
     """
 
-    def __init__(self, critic: ValueOperator, gamma: float = 0.99, n: int = 4):
+    def __init__(self, critic: KeyModule, gamma: float = 0.99, n: int = 4):
         super().__init__()
         if n < 1:
             raise ValueError(f"n={n}: expected at least 1.")
@@ -157,7 +213,7 @@ class NStepAdvantage(nn.Module):
         return batch
 
 
-def make_advantage(kind: str, critic: ValueOperator, gamma: float = 0.99, lmbda: float = 0.95, n: int = 4):
+def make_advantage(kind: str, critic: KeyModule, gamma: float = 0.99, lmbda: float = 0.95, n: int = 4):
     """``"gae"`` (TorchRL's GAE) or ``"nstep"`` (the paper's n-step return)."""
     if kind == "gae":
         return GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=False)
@@ -166,7 +222,7 @@ def make_advantage(kind: str, critic: ValueOperator, gamma: float = 0.99, lmbda:
     raise ValueError(f"advantage={kind!r}; expected 'gae' or 'nstep'.")
 
 
-def make_loss(actor: ProbabilisticActor, critic: ValueOperator, *, clip: float = 0.2, entropy_coeff: float = 0.0,
+def make_loss(actor: ProbabilisticActor, critic: KeyModule, *, clip: float = 0.2, entropy_coeff: float = 0.0,
               critic_coeff: float = 0.5, critic_loss: str = "smooth_l1") -> ClipPPOLoss:
     """TorchRL's clipped PPO loss with the paper's clip of 0.2; advantages come precomputed."""
     return ClipPPOLoss(

@@ -1,13 +1,18 @@
 """Reproduce the paper's comparison: methods x scenarios x seeds of recipes/ppo_mol.py, locally or
 on a Ray cluster, then tables, Welch t-tests and figures.
 
-    python recipes/compare.py --preset cpu-small                       # ~1.5-2 hours on 2 cores
+    python recipes/compare.py --preset quick                # the learned comparison (hours on 2 cores)
+    python recipes/compare.py --preset quick --seeds 3 4    # more seeds of it
     python recipes/compare.py --preset paper --backend ray --address auto   # ten trials, 45 000 simulations
     python recipes/compare.py --methods nsga2 random --scenarios nominal --seeds 0 1 --trial-preset smoke
 
 Each trial is one run of the recipe in its own process, writing to OUT/trials/METHOD-SCENARIO-seedS.
 A rerun skips finished trials (their metrics.json exists) and retries crashed ones, resuming from
-their last checkpoint. The report goes to OUT/report.md and the figures to OUT/figures/.
+their last checkpoint. The report goes to OUT/report.md and the figures to OUT/figures/; a preset
+with a ``section`` also writes its report into that section of benchmarks/README.md. The quick
+preset's OUT is under benchmarks/results: its finished trials (metrics, CSV logs, curves; not
+their checkpoints, which git ignores) are committed, so the same command on a new machine skips
+them and runs only what is missing.
 """
 
 from __future__ import annotations
@@ -25,9 +30,18 @@ sys.path.insert(0, str(ROOT))
 from mol_torchrl.analysis import figures, report  # noqa: E402
 from mol_torchrl.trials import run_trial  # noqa: E402
 
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from report import write_section  # noqa: E402
+
 METHODS = ("nsga2", "moead", "adr", "random")
 SCENARIOS = ("nominal", "limited", "back", "run")
 PRESETS = {
+    # the comparison where policies learn: every method and scenario at the quick preset's 20 000
+    # simulations (measured: every method walks there on nominal), limited and back first, two
+    # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
+    "quick": dict(scenarios=["limited", "back", "nominal", "run"], first=["limited", "back"], seeds=[0, 1, 2],
+                  trial_preset="quick", trial_args="--threads 1", workers=2,
+                  out="benchmarks/results/compare-quick", section="compare_quick"),
     # 4 methods x 2 scenarios x 3 seeds of 3 000 simulations: measured 109 trial-minutes on 2 cores
     # (3 minutes a trial alone); too short to learn to walk (benchmarks/README.md, compare_cpu_small)
     "cpu-small": dict(scenarios=["nominal", "limited"], seeds=[0, 1, 2], trial_preset=None,
@@ -84,8 +98,9 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--trial-args", default=None, help="more recipe flags for every trial, quoted")
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
-    parser.add_argument("--workers", type=int, default=1, help="local trials at a time")
-    parser.add_argument("--out", default="runs/compare")
+    parser.add_argument("--workers", type=int, default=None, help="local trials at a time (default: preset's, or 1)")
+    parser.add_argument("--out", default=None, help="default: the preset's, or runs/compare")
+    parser.add_argument("--no-section", action="store_true", help="do not write the report into benchmarks/README.md")
     args = parser.parse_args(argv)
     preset = PRESETS.get(args.preset, {})
     methods = args.methods or preset.get("methods", list(METHODS))
@@ -94,29 +109,49 @@ def main(argv=None) -> list[dict]:
     trial_preset = args.trial_preset if args.trial_preset is not None else preset.get("trial_preset")
     trial_args = args.trial_args if args.trial_args is not None else preset.get("trial_args", "")
     variants = preset.get("variants", {"": ""})
-    if args.workers < 1:
-        parser.error(f"--workers {args.workers}: expected >= 1.")
+    workers = args.workers if args.workers is not None else preset.get("workers", 1)
+    if workers < 1:
+        parser.error(f"--workers {workers}: expected >= 1.")
 
-    out = Path(args.out)
+    out = Path(args.out or preset.get("out", "runs/compare"))
+    out = out if out.is_absolute() or args.out else ROOT / out
     jobs = []
-    for variant, variant_args in variants.items():  # seed-major: a run cut short still covers every method
-        for seed in seeds:
-            for scenario in scenarios:
-                for method in methods:
-                    label = method if not variant else f"{method}:{variant}"
-                    name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
-                    trial = out / "trials" / name
-                    trial.parent.mkdir(parents=True, exist_ok=True)
-                    command = trial_command(trial, method, scenario, seed, trial_preset, f"{trial_args} {variant_args}")
-                    jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
+    first = [sc for sc in preset.get("first", []) if sc in scenarios]
+    stages = [first, [sc for sc in scenarios if sc not in first]] if first else [scenarios]
+    for stage in stages:  # the preset's first scenarios for every seed, then the rest
+        for variant, variant_args in variants.items():  # seed-major: a run cut short still covers every method
+            for seed in seeds:
+                for scenario in stage:
+                    for method in methods:
+                        label = method if not variant else f"{method}:{variant}"
+                        name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
+                        trial = out / "trials" / name
+                        trial.parent.mkdir(parents=True, exist_ok=True)
+                        command = trial_command(trial, method, scenario, seed, trial_preset,
+                                                f"{trial_args} {variant_args}")
+                        jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
     print(f"{len(jobs)} trials on the {args.backend} backend -> {out}", flush=True)
-    trials = run_all(jobs, args.backend, args.address, args.workers)
+    trials = run_all(jobs, args.backend, args.address, workers)
     (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, f"Comparison {args.preset or ''}".strip())
     (out / "report.md").write_text(text)
     figures(trials, out / "figures")
     print(text)
+    if preset.get("section") and not args.no_section:
+        write_report_section(preset["section"], out, text, argv if argv is not None else sys.argv[1:])
     return trials
+
+
+def write_report_section(section: str, out: Path, text: str, argv: list[str]) -> None:
+    """The report, with its main figures, as a section of benchmarks/README.md."""
+    benchmarks = ROOT / "benchmarks"
+    pictures = ""
+    if out.is_relative_to(benchmarks):
+        for name in ("eval_curves", "grid_mean_distance", "grid_falls"):
+            if (out / "figures" / f"{name}.png").exists():
+                pictures += f"\n\n![{name}]({out.relative_to(benchmarks)}/figures/{name}.png)"
+    body = "Written by recipes/compare.py from the trials' metrics.json.\n\n" + text.split("\n", 1)[1] + pictures
+    write_section(section, body, command="python recipes/compare.py " + " ".join(argv))
 
 
 if __name__ == "__main__":

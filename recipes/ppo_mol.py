@@ -23,24 +23,27 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
 import torch
+from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
 from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import CSVLogger
 from tqdm import tqdm
 
-from mol_torchrl.curriculum import CURRICULA, CommandSpace, Schedule, fast_non_dominated_sort
-from mol_torchrl.curriculum.collector import CurriculumCollector
+from mol_torchrl.curriculum import CURRICULA, CommandSpace, Curriculum, Schedule, fast_non_dominated_sort
+from mol_torchrl.curriculum.collector import CurriculumCollector, Rollout
+from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
-from mol_torchrl.plots import plot_population, plot_reward_curve
-from mol_torchrl.ppo import make_actor_critic, make_advantage, make_loss
-from mol_torchrl.transforms import REWARD_TERMS, TrackingRewardConfig, VelocityCommand
+from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve
+from mol_torchrl.ppo import collection_policy, make_actor_critic, make_advantage, make_loss
+from mol_torchrl.transforms import REWARD_TERMS, TrackingRewardConfig, VelocityCommand, batch_reward_terms
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 
 
@@ -76,8 +79,11 @@ class Config:
     strength: str = "0.1,0.05,0.01"
     schedule_at: str = "0,50,100"
     max_grad_norm: float = 1.0
+    compile: bool = True  # torch.compile the PPO minibatch step (about 30 s once; then 1.6x faster here)
+    eval_every: int = 5  # generations between evaluations of the deterministic policy on the grid (0: never)
     device: str = "cpu"  # where tensors live: networks, curriculum, transform (and the physics with warp)
     backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
+    threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
     out: str = "runs/ppo_mol"
     resume: bool = False
     rerun: str = "off"
@@ -86,7 +92,7 @@ class Config:
 
 PRESETS = {
     "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
-                  updates_per_rollout=1, minibatches=2, lr_drop_at=32),
+                  updates_per_rollout=1, minibatches=2, lr_drop_at=32, compile=False, eval_every=1),
     "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
     "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
 }
@@ -98,7 +104,7 @@ def parse_config(argv: list[str] | None = None) -> Config:
     for field in dataclasses.fields(Config):
         flag = "--" + field.name.replace("_", "-")
         if field.type == "bool":
-            parser.add_argument(flag, action="store_true", default=None)
+            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
         else:
             kind = {"int": int, "float": float}.get(field.type, str)
             parser.add_argument(flag, type=kind, default=None)
@@ -128,6 +134,8 @@ def validate(cfg: Config) -> None:
         (cfg.updates_per_rollout >= 1, f"--updates-per-rollout {cfg.updates_per_rollout}: expected >= 1"),
         (cfg.minibatches >= 1, f"--minibatches {cfg.minibatches}: expected >= 1"),
         (cfg.episode_steps >= 2, f"--episode-steps {cfg.episode_steps}: expected >= 2"),
+        (cfg.eval_every >= 0, f"--eval-every {cfg.eval_every}: expected >= 0 (0: no evaluation during training)"),
+        (cfg.threads >= 0, f"--threads {cfg.threads}: expected >= 0 (0: all cores)"),
         (cfg.backend in BACKENDS, f"--backend {cfg.backend!r}: expected one of {list(BACKENDS)}"),
         (cfg.backend == "warp" or not cfg.device.startswith("cuda") or torch.cuda.is_available(),
          f"--device {cfg.device!r}: torch sees no CUDA device"),
@@ -189,21 +197,24 @@ class EnvRNG:
 
 @dataclass
 class Progress:
-    """The loop's own state: rollouts done and the per-rollout history."""
+    """The loop's own state: rollouts done, the per-rollout history and the evaluation curve."""
 
     rollouts: int = 0
     history: list = dataclasses.field(default_factory=list)
+    evals: list = dataclasses.field(default_factory=list)
 
     def state_dict(self) -> dict:
-        return {"rollouts": self.rollouts, "history": json.dumps(self.history)}
+        return {"rollouts": self.rollouts, "history": json.dumps(self.history), "evals": json.dumps(self.evals)}
 
     def load_state_dict(self, state: dict) -> None:
         self.rollouts, self.history = int(state["rollouts"]), json.loads(state["history"])
+        self.evals = json.loads(state.get("evals", "[]"))
 
 
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
-                        episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend)
+                        episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
+                        nthread=cfg.threads or None)
     reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty)
     env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
     if tracked:
@@ -211,11 +222,147 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
     return env
 
 
+def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
+    operators = schedules(cfg) if cfg.curriculum in ("nsga2", "moead") else {}
+    return CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **operators)
+
+
+class PPOUpdate:
+    """U epochs of clipped PPO over one rollout: advantages with the critic of each epoch, then
+    minibatches of the loss's keys only. With ``compile``, each minibatch's forward and backward
+    pass is one ``torch.compile``d function (TorchRL's own PPO recipes compile their update too)."""
+
+    def __init__(self, cfg: Config, loss_module, advantage, optim):
+        self.cfg, self.loss_module, self.advantage, self.optim = cfg, loss_module, advantage, optim
+        # what the loss reads once advantages are in: indexing only these keeps a minibatch cheap
+        self.keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
+        self.keys += ["advantage", "value_target", "state_value"]
+        self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if cfg.entropy_coeff > 0 else [])
+        self.grad_step = torch.compile(self._grad_step) if cfg.compile else self._grad_step
+
+    def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
+        terms = self.loss_module(minibatch)
+        losses = torch.stack([terms[name] for name in self.loss_names])
+        losses.sum().backward()
+        return losses.detach()
+
+    def __call__(self, batch: TensorDictBase) -> dict[str, float]:
+        """U epochs over ``batch``; the minibatches' mean losses."""
+        cfg, losses = self.cfg, []
+        collection_threads = torch.get_num_threads()
+        torch.set_num_threads(cfg.threads or os.cpu_count())  # MuJoCo's pool is idle now: PPO takes the cores
+        try:
+            for _ in range(cfg.updates_per_rollout):
+                self._epoch(batch, losses)
+        finally:
+            torch.set_num_threads(collection_threads)
+        return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
+
+    def _epoch(self, batch: TensorDictBase, losses: list) -> None:
+        """One PPO epoch: advantages with the current critic, then every minibatch once."""
+        cfg, params = self.cfg, self.loss_module.parameters
+        with torch.no_grad():
+            self.advantage(batch)  # with the critic of this update
+        flat = batch.select(*self.keys, strict=False).reshape(-1)
+        for idx in torch.randperm(flat.shape[0]).chunk(cfg.minibatches):
+            self.optim.zero_grad()
+            losses.append(self.grad_step(flat[idx]))
+            torch.nn.utils.clip_grad_norm_(params(), cfg.max_grad_norm)
+            self.optim.step()
+
+
+@dataclass
+class Run:
+    """Everything a training run is made of, built by :func:`build`."""
+
+    cfg: Config
+    out: Path
+    space: CommandSpace
+    curriculum: Curriculum
+    env: TransformedEnv
+    eval_env: TransformedEnv
+    actor: torch.nn.Module
+    policy: torch.nn.Module  # the actor's collection path (same parameters)
+    norm: torch.nn.Module
+    update: PPOUpdate
+    optim: torch.optim.Optimizer
+    collector: CurriculumCollector
+    checkpoint: Checkpoint
+    rotation: CheckpointRotation
+    logger: CSVLogger
+    stream: RerunStream
+    progress: Progress
+    rollouts_total: int
+
+
+def build(cfg: Config) -> Run:
+    """Curriculum, env, policy, loss, collector, checkpointing and loggers of a run."""
+    torch.manual_seed(cfg.seed)
+    torch.set_num_threads(1)  # MuJoCo's pool owns the cores; the networks are small
+    out = Path(cfg.out)
+    space = CommandSpace()
+    curriculum = make_curriculum(cfg, space)
+    n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
+    streaming = cfg.rerun != "off"
+    env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else ())
+    stream = RerunStream(cfg.rerun, space=space, model=env.base_env.quadruped.mj)
+    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
+                                            device=cfg.device)
+    policy = collection_policy(actor)
+    advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
+    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff, critic_loss=cfg.critic_loss)
+    # fused: one kernel for the 13 parameters instead of a loop over them (1.07 -> 0.25 ms a step here)
+    optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr, fused=torch.device(cfg.device).type == "cpu")
+    rollouts_total = math.ceil(cfg.total_simulations / n)
+    progress = Progress()
+    logger = CSVLogger(exp_name="logs", log_dir=str(out))
+    collector = CurriculumCollector(env, policy, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
+                                    total_rollouts=rollouts_total)
+    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
+                            collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
+                            progress=progress, logger=logger)
+    # the evaluation env: its own reset noise; the deterministic policy draws nothing, so
+    # evaluating during training leaves the training run exactly as it is without
+    eval_env = make_env(cfg, len(command_grid(space)), seed=20_000 + cfg.seed)
+    return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm,
+               PPOUpdate(cfg, loss_module, advantage, optim), optim, collector, checkpoint,
+               CheckpointRotation(out / "checkpoints", keep_last=2), logger, stream, progress, rollouts_total)
+
+
+def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float, losses: dict) -> dict:
+    """The per-rollout log row: reward and its terms, falls, std, losses; at the end of a
+    generation, the population's distance and density and the curriculum's diagnostics."""
+    batch, nxt = rollout.batch, rollout.batch["next"]
+    terms = batch_reward_terms(batch, run.collector.transform.reward_config)
+    row = {
+        "rollout": run.progress.rollouts, "generation": rollout.generation, "simulations": simulations,
+        "mean_reward": mean_reward,
+        "falls": int(nxt["terminated"].sum()),
+        "std": float(batch["scale"].mean()),
+        **{f"reward/{k}": float(terms[k].mean()) for k in REWARD_TERMS},
+        **losses,
+    }
+    if rollout.fitness is not None:
+        fit = rollout.fitness
+        row["population_distance"] = float(mean_distance(fit["command"], fit["velocity"]))
+        row["population_density"] = float(quadrant_density(run.curriculum.population()["command"], run.space))
+        diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space))
+        row.update({f"curriculum/{k}": v for k, v in diagnostics.items()})
+    return row
+
+
+def evaluate_grid(run: Run, simulations: int, generation: int) -> dict:
+    """The deterministic policy on the 125-grid: mean distance and falls (a point of the curve)."""
+    grid = evaluate(run.policy, run.eval_env, command_grid(run.space))
+    return {"simulations": simulations, "generation": generation,
+            "grid_distance": float(grid["distance"].mean()), "grid_falls": int(grid["fell"].sum())}
+
+
 def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> None:
     """Curves every rollout; the population, its fitness and the tracked gaits every generation."""
     if not stream.enabled:
         return
-    groups = {"reward/": "reward", "loss_": "loss"}
+    groups = {"reward/": "reward", "loss_": "loss", "curriculum/": "curriculum", "eval/": "eval"}
     scalars = {}
     for key, value in row.items():
         group = next((g for prefix, g in groups.items() if key.startswith(prefix)), "metrics")
@@ -234,118 +381,16 @@ def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> N
                         env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids)
 
 
-def main(argv: list[str] | None = None) -> dict:
-    cfg = parse_config(argv)
-    out = Path(cfg.out)
-    checkpoints = out / "checkpoints"
-    if checkpoints.exists() and any(checkpoints.iterdir()) and not cfg.resume:
-        sys.exit(f"{out} already holds a run; pass --resume to continue it or choose another --out.")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
-    torch.manual_seed(cfg.seed)
-    torch.set_num_threads(1)  # MuJoCo's pool owns the cores; the networks are small
-
-    # ---- curriculum, env, policy, loss
-    space = CommandSpace()
-    operators = schedules(cfg) if cfg.curriculum in ("nsga2", "moead") else {}
-    curriculum = CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **operators)
-    n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
-    streaming = cfg.rerun != "off"
-    env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else ())
-    stream = RerunStream(cfg.rerun, space=space, model=env.base_env.quadruped.mj)
-    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
-                                            device=cfg.device)
-    advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
-    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff, critic_loss=cfg.critic_loss)
-    optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr)
-    rollouts_total = math.ceil(cfg.total_simulations / n)
-    # what the loss reads once advantages are in: indexing only these keeps a minibatch cheap
-    loss_keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
-    loss_keys += ["advantage", "value_target", "state_value"]
-    progress = Progress()
-    logger = CSVLogger(exp_name="logs", log_dir=str(out))
-
-    collector = CurriculumCollector(env, actor, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
-                                    total_rollouts=rollouts_total)
-    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
-                            collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
-                            progress=progress, logger=logger)
-    rotation = CheckpointRotation(checkpoints, keep_last=2)
-    if cfg.resume and rotation.latest() is not None:
-        checkpoint.load(rotation.latest())  # after the collector, whose first reset drew reset noise
-        collector.rollouts_done = progress.rollouts
-        print(f"resumed from {rotation.latest()} at rollout {progress.rollouts}/{rollouts_total}")
-
-    # ---- training
-    bar = tqdm(total=rollouts_total * n, initial=progress.rollouts * n, unit="sim",
-               desc=f"{cfg.curriculum}/{cfg.scenario}")
-    timer = {"collect": 0.0, "ppo": 0.0, "curriculum": 0.0, "viewer": 0.0}
-    start = last = time.perf_counter()
-    for rollout in collector:
-        now = time.perf_counter()
-        timer["collect"] += now - last
-        batch = rollout.batch
-        simulations = progress.rollouts * n + n
-        for group in optim.param_groups:
-            group["lr"] = cfg.lr if simulations <= cfg.lr_drop_at else cfg.lr_late
-        norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
-        mean_reward = float(batch["next", "reward"].mean())
-        if cfg.reward_scale != 1.0:
-            batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
-        losses = []
-        for _ in range(cfg.updates_per_rollout):
-            with torch.no_grad():
-                advantage(batch)  # with the critic of this update
-            flat = batch.select(*loss_keys, strict=False).reshape(-1)
-            for idx in torch.randperm(flat.shape[0]).chunk(cfg.minibatches):
-                terms = loss_module(flat[idx])
-                total = terms["loss_objective"] + terms["loss_critic"] + terms.get("loss_entropy", 0.0)
-                optim.zero_grad()
-                total.backward()
-                torch.nn.utils.clip_grad_norm_(loss_module.parameters(), cfg.max_grad_norm)
-                optim.step()
-                losses.append({k: float(v.detach()) for k, v in terms.items() if k.startswith("loss")})
-        timer["ppo"] += time.perf_counter() - now
-        # ---- logs
-        nxt = batch["next"]
-        row = {
-            "rollout": progress.rollouts, "generation": rollout.generation, "simulations": simulations,
-            "mean_reward": mean_reward,
-            "falls": int(nxt["terminated"].sum()),
-            "std": float(batch["scale"].mean()),
-            **{f"reward/{k}": float(nxt["reward_terms", k].mean()) for k in REWARD_TERMS},
-            **{k: sum(d[k] for d in losses) / len(losses) for k in losses[0]},
-        }
-        if rollout.fitness is not None:
-            fit = rollout.fitness
-            row["population_distance"] = float(mean_distance(fit["command"], fit["velocity"]))
-            row["population_density"] = float(quadrant_density(curriculum.population()["command"], space))
-        progress.rollouts += 1
-        progress.history.append(row)
-        for key, value in row.items():
-            logger.log_scalar(key, value, step=simulations)
-        tick = time.perf_counter()
-        log_to_viewer(stream, env, curriculum, rollout, row, simulations, progress.rollouts * cfg.episode_steps)
-        timer["viewer"] += time.perf_counter() - tick
-        elapsed = time.perf_counter() - start
-        bar.update(n)
-        bar.set_postfix(gen=rollout.generation, reward=f"{row['mean_reward']:.3f}",
-                        steps_s=f"{(progress.rollouts * n * cfg.episode_steps) / max(elapsed, 1e-9):.0f}")
-        if rollout.last_of_generation:
-            tick = time.perf_counter()
-            rotation.save(checkpoint, step=progress.rollouts)
-            timer["curriculum"] += time.perf_counter() - tick
-        last = time.perf_counter()
-    bar.close()
-    collector.shutdown()
-    stream.close()
-
-    # ---- evaluation: the deterministic policy, one episode per command
-    eval_env = make_env(cfg, 125, seed=10_000 + cfg.seed)
-    grid = evaluate(actor, eval_env, command_grid(space))
-    population = curriculum.population()
-    pop_eval = evaluate(actor, eval_env, population["command"])
-    rewards = [row["mean_reward"] for row in progress.history]
+def final_metrics(run: Run, start: float, timer: dict) -> dict:
+    """The final policy on the grid and on the final population (fresh eval env, the seed every
+    earlier run of the recipe used), written with the curves to metrics.json and the PNGs."""
+    cfg, out, space = run.cfg, run.out, run.space
+    eval_env = make_env(cfg, len(command_grid(space)), seed=10_000 + cfg.seed)
+    grid = evaluate(run.policy, eval_env, command_grid(space))
+    population = run.curriculum.population()
+    pop_eval = evaluate(run.policy, eval_env, population["command"])
+    history = run.progress.history
+    rewards = [row["mean_reward"] for row in history]
     metrics = {
         "grid_mean_distance": float(grid["distance"].mean()),
         "standing_still_distance": float(command_grid(space).norm(dim=-1).mean()),
@@ -353,18 +398,90 @@ def main(argv: list[str] | None = None) -> dict:
         "quadrant_density": float(quadrant_density(population["command"], space)),
         "grid_falls": int(grid["fell"].sum()),
         "mean_reward_curve": rewards,
-        "simulations": progress.rollouts * n,
+        "eval_curve": run.progress.evals,
+        "curriculum_curve": [{k: v for k, v in row.items() if k.startswith("curriculum/") or k == "simulations"}
+                             for row in history if "population_distance" in row],
+        "simulations": run.progress.rollouts * run.curriculum.population_size,
         "wall_time_s": time.perf_counter() - start,
         "time_share": {k: v / max(sum(timer.values()), 1e-9) for k, v in timer.items()},
-        "unstable_resets": env.base_env.unstable_total,
+        "unstable_resets": run.env.base_env.unstable_total,
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    plot_reward_curve(rewards, n, out / "reward_curve.png", title=f"{cfg.curriculum} / {cfg.scenario}")
+    title = f"{cfg.curriculum} / {cfg.scenario}"
+    plot_reward_curve(rewards, run.curriculum.population_size, out / "reward_curve.png", title=title)
+    plot_eval_curve(run.progress.evals, metrics["standing_still_distance"], out / "eval_curve.png", title=title)
     ranks = population.get("rank", None)
     if ranks is None:
         ranks = fast_non_dominated_sort(population["objectives"]) if "objectives" in population.keys() else None
     plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum} population")
+    return metrics
 
+
+def main(argv: list[str] | None = None) -> dict:
+    cfg = parse_config(argv)
+    out = Path(cfg.out)
+    if (out / "checkpoints").exists() and any((out / "checkpoints").iterdir()) and not cfg.resume:
+        sys.exit(f"{out} already holds a run; pass --resume to continue it or choose another --out.")
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+    run = build(cfg)
+    progress, n = run.progress, run.curriculum.population_size
+    if cfg.resume and run.rotation.latest() is not None:
+        run.checkpoint.load(run.rotation.latest())  # after the collector, whose first reset drew reset noise
+        run.collector.rollouts_done = progress.rollouts
+        print(f"resumed from {run.rotation.latest()} at rollout {progress.rollouts}/{run.rollouts_total}")
+
+    # ---- training: one rollout of every env per iteration, PPO after each, evaluation every k generations
+    bar = tqdm(total=run.rollouts_total * n, initial=progress.rollouts * n, unit="sim",
+               desc=f"{cfg.curriculum}/{cfg.scenario}")
+    timer = dict.fromkeys(("collect", "curriculum", "ppo", "eval", "checkpoint", "viewer"), 0.0)
+    start = last = time.perf_counter()
+    for rollout in run.collector:
+        now = time.perf_counter()
+        timer["collect"] += now - last - run.collector.curriculum_seconds
+        timer["curriculum"] += run.collector.curriculum_seconds
+        batch = rollout.batch
+        simulations = progress.rollouts * n + n
+        for group in run.optim.param_groups:
+            group["lr"] = cfg.lr if simulations <= cfg.lr_drop_at else cfg.lr_late
+        run.norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
+        mean_reward = float(batch["next", "reward"].mean())
+        if cfg.reward_scale != 1.0:
+            batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
+        losses = run.update(batch)
+        tick = time.perf_counter()
+        timer["ppo"] += tick - now
+
+        row = rollout_row(run, rollout, simulations, mean_reward, losses)
+        progress.rollouts += 1
+        finished = progress.rollouts == run.rollouts_total
+        if rollout.last_of_generation and cfg.eval_every and (rollout.generation + 1) % cfg.eval_every == 0 \
+                or finished and cfg.eval_every:
+            point = evaluate_grid(run, simulations, rollout.generation)
+            progress.evals.append(point)
+            row.update({"eval/grid_distance": point["grid_distance"], "eval/grid_falls": point["grid_falls"]})
+        progress.history.append(row)
+        for key, value in row.items():
+            run.logger.log_scalar(key, value, step=simulations)
+        timer["eval"] += time.perf_counter() - tick
+
+        tick = time.perf_counter()
+        log_to_viewer(run.stream, run.env, run.curriculum, rollout, row, simulations,
+                      progress.rollouts * cfg.episode_steps)
+        timer["viewer"] += time.perf_counter() - tick
+        bar.update(n)
+        steps_s = progress.rollouts * n * cfg.episode_steps / max(time.perf_counter() - start, 1e-9)
+        bar.set_postfix(gen=rollout.generation, reward=f"{mean_reward:.3f}", steps_s=f"{steps_s:.0f}")
+        if rollout.last_of_generation or finished:  # the final policy too: what the evaluation below saw
+            tick = time.perf_counter()
+            run.rotation.save(run.checkpoint, step=progress.rollouts)
+            timer["checkpoint"] += time.perf_counter() - tick
+        last = time.perf_counter()
+    bar.close()
+    run.collector.shutdown()
+    run.stream.close()
+
+    metrics = final_metrics(run, start, timer)
     print(f"\n{'metric':28s} value")
     for key in ("grid_mean_distance", "standing_still_distance", "population_mean_distance", "quadrant_density",
                 "grid_falls", "simulations", "wall_time_s"):

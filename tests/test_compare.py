@@ -61,19 +61,36 @@ def fake(method, scenario, seed, distance):
 def test_welch_t_tests_and_error_reduction_by_hand():
     mol = [0.50, 0.52, 0.48, 0.51]
     base = [0.70, 0.74, 0.69, 0.72]
+    other = [0.80, 0.90, 0.85, 0.95]  # a worse baseline: the best baseline is random
     trials = [fake("nsga2", "limited", i, d) for i, d in enumerate(mol)] + [
-        fake("random", "limited", i, d) for i, d in enumerate(base)]
-    (row,) = welch_tests(trials)
-    from scipy import stats
+        fake("random", "limited", i, d) for i, d in enumerate(base)] + [
+        fake("adr", "limited", i, d) for i, d in enumerate(other)]
+    rows = welch_tests(trials)
+    assert [(r["baseline"], r["best"]) for r in rows] == [("random", False), ("adr", False), ("random", True)]
+    row = rows[0]
+    # Welch's t and its Welch-Satterthwaite degrees of freedom, by hand; p from the t distribution
+    vx, vy = np.var(mol, ddof=1) / 4, np.var(base, ddof=1) / 4
+    t = (np.mean(mol) - np.mean(base)) / np.sqrt(vx + vy)
+    df = (vx + vy) ** 2 / (vx**2 / 3 + vy**2 / 3)
+    from scipy.stats import t as student
 
-    t, p = stats.ttest_ind(mol, base, equal_var=False)
-    assert row["t"] == pytest.approx(t) and row["p"] == pytest.approx(p) and row["p"] < 0.001
+    assert row["t"] == pytest.approx(t) and row["p"] == pytest.approx(2 * student.sf(abs(t), df)) and row["p"] < 0.001
     assert row["reduction"] == pytest.approx((np.mean(base) - np.mean(mol)) / np.mean(base))
+    assert rows[2]["p"] == row["p"]  # the best baseline is random's row again
     s = summary(trials)
     assert s[("nsga2", "limited")]["grid_mean_distance"][0] == pytest.approx(np.mean(mol))
     assert s[("nsga2", "limited")]["grid_mean_distance"][1] == pytest.approx(np.std(mol, ddof=1))
     text = report(trials, "Test")
     assert "| limited | nsga2 | random |" in text and "+29%" in text  # (0.7125 - 0.5025) / 0.7125
+    assert "| limited | nsga2 | random (best) |" in text
+
+
+def test_variant_labels_reach_the_statistics():
+    """A MOL variant (nsga2:P-08-S-10, nsga2+magnitude) is tested against the baselines like its algorithm."""
+    trials = [fake(m, "back", i, d + 0.01 * i) for m, d in (("nsga2:P-08-S-10", 0.4), ("nsga2+magnitude", 0.3),
+                                                             ("random", 0.6)) for i in range(3)]
+    rows = welch_tests(trials)
+    assert {(r["mol"], r["baseline"]) for r in rows} == {("nsga2+magnitude", "random"), ("nsga2:P-08-S-10", "random")}
 
 
 def test_presets_cover_the_paper_and_the_ablations():

@@ -58,6 +58,34 @@ def test_seeding_reproduces_resets_and_rollouts():
     assert not torch.equal(a["observation"][:, 0], c["observation"][:, 0])
 
 
+def test_features_from_sensors_equal_the_state_by_hand():
+    """The sensor-read features against a second computation from qpos/qvel (quaternion algebra)."""
+    from mol_torchrl.envs.simulator import COLUMNS
+
+    env = QuadrupedEnv(6, seed=0)
+    env.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(60):  # flailing: tilted bases, fast joints, a fall or two
+        env.sim.step(rng.uniform(-1, 1, (6, 12)))
+    block = env.sim.features_block()
+    q, v, m = env.sim.qpos, env.sim.qvel, env.quadruped
+    w, x, y, z = q[:, 3], q[:, 4], q[:, 5], q[:, 6]
+    rot = np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+                    np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+                    np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1)], 1)
+    lin_vel = np.einsum("nji,nj->ni", rot, v[:, :3])  # R^T v: world -> base frame
+    expected = {
+        "lin_vel": lin_vel, "ang_vel": v[:, 3:6], "projected_gravity": -rot[:, 2, :],
+        "joint_offset": q[:, m.qpos_idx] - m.stand, "joint_vel": v[:, m.dof_idx], "last_action": env.sim.last_action,
+        "velocity": np.concatenate([lin_vel[:, :2], v[:, 5:6]], 1), "base_height": q[:, 2:3], "up": rot[:, :, 2],
+        "joint_pos": q[:, m.qpos_idx],
+    }
+    assert set(expected) == set(COLUMNS)
+    for name, cols in COLUMNS.items():
+        np.testing.assert_allclose(block[:, cols], expected[name], atol=2e-6, err_msg=name)
+    assert np.abs(lin_vel).max() > 0.1 and np.abs(v[:, m.dof_idx]).max() > 1  # the check is not of a robot at rest
+
+
 def test_standing_pose_stays_up_for_a_whole_episode():
     env = QuadrupedEnv(64, seed=0)
     td = env.reset()
@@ -81,6 +109,7 @@ def test_a_tipped_over_robot_terminates():
     env = QuadrupedEnv(3, seed=0)
     td = env.reset()
     env.sim.qpos[1, 3:7] = (np.cos(np.pi / 4), np.sin(np.pi / 4), 0.0, 0.0)  # rolled 90 degrees
+    env.sim.forward()
     td["action"] = torch.zeros(3, 12)
     nxt = env.step(td)["next"]
     assert nxt["terminated"].squeeze(-1).tolist() == [False, True, False]
@@ -100,7 +129,7 @@ def test_unstable_simulation_is_reset_counted_and_truncated():
     env = QuadrupedEnv(4, seed=0)
     td = env.reset()
     td["action"] = torch.zeros(4, 12)
-    env.sim.qvel[2, 7] = np.nan  # break simulation 2
+    env.sim.qvel[2, 7] = np.nan  # break simulation 2 (no forward(): the step's own checks must catch it)
     td = env.step(td)
     nxt = td["next"]
     assert nxt["unstable"].squeeze(-1).tolist() == [False, False, True, False]

@@ -7,7 +7,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mol_torchrl.transforms import TrackingRewardConfig, normalized_reward, tracking_reward
+from mol_torchrl.transforms import TrackingRewardConfig, normalized_reward, reward_terms, tracking_reward
 
 CFG = TrackingRewardConfig()  # exponent 2, command scale 1, nominal height 0.28
 UP = torch.tensor([[0.0, 0.0, 1.0]])
@@ -16,7 +16,7 @@ QD0 = torch.zeros(1, 12)
 
 
 def positive(c, v, cfg=CFG):
-    terms = tracking_reward(torch.tensor([c]), torch.tensor([v]), UP, H, QD0, cfg)
+    terms = reward_terms(torch.tensor([c]), torch.tensor([v]), UP, H, QD0, cfg)
     return {k: float(terms[k]) for k in ("angle", "magnitude", "positive", "negative", "reward")}
 
 
@@ -49,7 +49,7 @@ def test_opposite_direction_gives_the_smallest_positive_part_at_equal_speed():
     c = torch.tensor([[0.6, 0.0, 0.0]]).expand(64, 3)
     angles = torch.linspace(0, math.pi, 64)
     v = 0.6 * torch.stack((torch.cos(angles), torch.sin(angles), torch.zeros(64)), dim=-1)
-    p = tracking_reward(c, v, UP.expand(64, 3), H.expand(64, 1), QD0.expand(64, 12))["positive"].squeeze(-1)
+    p = reward_terms(c, v, UP.expand(64, 3), H.expand(64, 1), QD0.expand(64, 12))["positive"].squeeze(-1)
     assert p[0] == pytest.approx(2.0, abs=1e-5) and p[-1] == pytest.approx(1.0, abs=1e-5)
     assert (p[1:] <= p[:-1] + 1e-6).all()  # decreasing with the angle
     assert positive([0.6, 0, 0], [-0.6, 0, 0])["angle"] == pytest.approx(0.0, abs=1e-6)
@@ -67,14 +67,14 @@ def test_zero_command_and_zero_velocity():
 
 
 def test_penalties_are_zero_standing_and_negative_otherwise():
-    zero = tracking_reward(torch.zeros(1, 3), torch.zeros(1, 3), UP, H, QD0)
+    zero = reward_terms(torch.zeros(1, 3), torch.zeros(1, 3), UP, H, QD0)
     for name in ("upright", "height", "joint_velocity", "negative"):
         assert float(zero[name]) == 0.0
-    tipped = tracking_reward(torch.zeros(1, 3), torch.zeros(1, 3), torch.tensor([[1.0, 0.0, 0.0]]), H, QD0)
+    tipped = reward_terms(torch.zeros(1, 3), torch.zeros(1, 3), torch.tensor([[1.0, 0.0, 0.0]]), H, QD0)
     assert float(tipped["upright"]) == pytest.approx(-1.0)
-    low = tracking_reward(torch.zeros(1, 3), torch.zeros(1, 3), UP, torch.tensor([[0.23]]), QD0)
+    low = reward_terms(torch.zeros(1, 3), torch.zeros(1, 3), UP, torch.tensor([[0.23]]), QD0)
     assert float(low["height"]) == pytest.approx(-(0.05 / 0.1) ** 2)
-    fast = tracking_reward(torch.zeros(1, 3), torch.zeros(1, 3), UP, H, torch.full((1, 12), 5.0))
+    fast = reward_terms(torch.zeros(1, 3), torch.zeros(1, 3), UP, H, torch.full((1, 12), 5.0))
     assert float(fast["joint_velocity"]) == pytest.approx(-0.25)
 
 
@@ -87,7 +87,7 @@ def test_penalties_are_zero_standing_and_negative_otherwise():
     qd=st.floats(-50, 50),
 )
 def test_reward_properties(c, v, up, h, qd):
-    terms = tracking_reward(
+    terms = reward_terms(
         torch.tensor([c]), torch.tensor([v]), torch.tensor([up]), torch.tensor([[h]]), torch.full((1, 12), qd)
     )
     for name in ("angle", "magnitude"):
@@ -112,11 +112,30 @@ def test_fall_penalty_is_subtracted_after_the_floor_and_only_on_a_fall():
     c, v = torch.tensor([[1.0, 1.0, 1.0], [1.0, 1.0, 1.0]]), torch.zeros(2, 3)
     up, h = torch.tensor([[0.0, 0.7071, 0.7071]] * 2), torch.tensor([[0.15], [0.15]])
     fell = torch.tensor([[True], [False]])
-    terms = tracking_reward(c, v, up, h, torch.zeros(2, 12), cfg, fell=fell)
+    terms = reward_terms(c, v, up, h, torch.zeros(2, 12), cfg, fell=fell)
     assert float(terms["kernel"][0] + terms["negative"][0]) < 0  # the floor acts here
     assert terms["fall"].flatten().tolist() == [-20.0, 0.0]
     assert terms["reward"].flatten().tolist() == [-20.0, 0.0]
     # the default (and eq. (1) as the paper states it) has no penalty, fall or not
-    assert float(tracking_reward(c, v, up, h, torch.zeros(2, 12), CFG, fell=fell)["reward"].min()) == 0.0
+    assert float(tracking_reward(c, v, up, h, torch.zeros(2, 12), CFG, fell=fell).min()) == 0.0
     with pytest.raises(ValueError, match=r"fall_penalty=-1\.0; expected >= 0"):
         TrackingRewardConfig(fall_penalty=-1.0)
+
+
+@pytest.mark.parametrize("kind", ["paper", "exp_kernel"])
+@pytest.mark.parametrize("fall_penalty", [0.0, 3.0])
+def test_the_step_reward_is_the_sum_of_the_terms_bit_for_bit(kind, fall_penalty):
+    """tracking_reward computes only what it sums; reward_terms computes every term: same total."""
+    g = torch.Generator().manual_seed(0)
+    n = 256
+    c, v = torch.rand(n, 3, generator=g) * 2 - 1, torch.rand(n, 3, generator=g) * 2 - 1
+    up = torch.nn.functional.normalize(torch.rand(n, 3, generator=g) + torch.tensor([0.0, 0.0, 1.0]), dim=-1)
+    h, qd = 0.2 + 0.15 * torch.rand(n, 1, generator=g), 8 * torch.randn(n, 12, generator=g)
+    fell = torch.rand(n, 1, generator=g) < 0.2
+    cfg = TrackingRewardConfig(kind=kind, fall_penalty=fall_penalty)
+    terms = reward_terms(c, v, up, h, qd, cfg, fell=fell)
+    assert torch.equal(tracking_reward(c, v, up, h, qd, cfg, fell=fell), terms["reward"])
+    tracking = terms["kernel"] if kind == "exp_kernel" else terms["positive"]
+    negative = terms["upright"] + terms["height"] + terms["joint_velocity"]
+    by_hand = (tracking + negative).clamp_min(0) - fall_penalty * fell
+    assert torch.allclose(terms["reward"], by_hand, atol=1e-6)

@@ -7,7 +7,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.collectors import Collector
-from torchrl.envs import ParallelEnv, TransformedEnv
+from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from mol_torchrl.curriculum import CommandSpace
@@ -18,7 +18,8 @@ from mol_torchrl.transforms import (
     TrackingRewardConfig,
     UniformCommands,
     VelocityCommand,
-    tracking_reward,
+    batch_reward_terms,
+    reward_terms,
 )
 
 
@@ -32,7 +33,8 @@ def test_check_env_specs(num_envs):
 
 
 def test_check_env_specs_inside_a_parallel_env_and_commands_through_the_state():
-    penv = ParallelEnv(2, [partial(make_env, 3, 0), partial(make_env, 3, 1)], mp_start_method="fork")
+    # spawn: a fork of a process whose OpenMP pool exists (PPO ran in this process) can hang in the child
+    penv = ParallelEnv(2, [partial(make_env, 3, 0), partial(make_env, 3, 1)], mp_start_method="spawn")
     try:
         check_env_specs(penv)
         commands = torch.tensor([[0.5, 0.0, 0.0], [-0.5, 0.2, 0.1]]).unsqueeze(1).expand(2, 3, 3)
@@ -105,28 +107,30 @@ def test_reward_is_the_tracking_reward_of_command_and_state():
     torch.manual_seed(0)
     rollout = env.rollout(20)
     nxt = rollout["next"]
-    terms = tracking_reward(nxt["command"], nxt["velocity"], nxt["up"], nxt["base_height"], nxt["joint_vel"],
-                            env.transform.reward_config)
-    assert torch.allclose(nxt["reward"], terms["reward"])
-    for name in REWARD_TERMS:
-        assert torch.allclose(nxt["reward_terms", name], terms[name])
+    terms = reward_terms(nxt["command"], nxt["velocity"], nxt["up"], nxt["base_height"], nxt["joint_vel"],
+                         env.transform.reward_config, fell=nxt["terminated"])
+    assert torch.allclose(nxt["reward"], terms["reward"], atol=1e-6)  # paid in numpy, recomputed in torch
+    batch_terms = batch_reward_terms(rollout, env.transform.reward_config)  # the recipe's one pass per rollout
+    for name in (*REWARD_TERMS, "reward"):
+        assert torch.equal(batch_terms[name], terms[name]), name
+    assert "reward_terms" not in rollout["next"].keys()  # not carried per step
 
 
-def test_episode_statistics_at_episode_end():
+def test_episode_statistics_compose_with_torchrl_transforms():
+    """Episode return and length: TorchRL's RewardSum and StepCounter on top of the task."""
     env = TransformedEnv(
         QuadrupedEnv(3, seed=0, episode_steps=25),
         VelocityCommand(FixedCommands(torch.tensor([[0.5, 0, 0], [0, 0, 0], [0, 0, 0.5]]))),
     )
+    env.append_transform(RewardSum())
+    env.append_transform(StepCounter())
+    check_env_specs(env)
     stand = lambda td: td.set("action", torch.zeros(*td.batch_size, 12))  # noqa: E731
     rollout = env.rollout(25, stand, break_when_any_done=False)
     nxt = rollout["next"]
     last = nxt[:, -1]
-    assert last["done"].all() and torch.equal(last["episode", "steps"], torch.full((3, 1), 25))
-    assert torch.allclose(last["episode", "mean_velocity"], nxt["velocity"].mean(1), atol=1e-6)
-    assert torch.allclose(last["episode", "positive"], nxt["reward_terms", "positive"].mean(1), atol=1e-6)
-    assert torch.allclose(last["episode", "reward"], nxt["reward"].mean(1), atol=1e-6)
-    assert not last["episode", "fell"].any()
-    assert (nxt[:, :-1]["episode", "steps"] == 0).all()  # written only where an episode ends
+    assert last["done"].all() and torch.equal(last["step_count"], torch.full((3, 1), 25))
+    assert torch.allclose(last["episode_reward"], nxt["reward"].sum(1), atol=1e-5)
 
 
 def test_custom_command_space():
@@ -147,5 +151,7 @@ def test_fall_penalty_lands_on_the_steps_that_end_in_a_fall():
     nxt = env.rollout(80, flail, break_when_any_done=False)["next"]
     fell = nxt["terminated"]
     assert fell.any(), "flailing robots should fall"
-    assert torch.equal(nxt["reward_terms", "fall"], -5.0 * fell.float())
+    terms = reward_terms(nxt["command"], nxt["velocity"], nxt["up"], nxt["base_height"], nxt["joint_vel"],
+                         env.transform.reward_config, fell=fell)
+    assert torch.equal(terms["fall"], -5.0 * fell.float())
     assert (nxt["reward"][fell] < 0).all() and (nxt["reward"][~fell] >= 0).all()

@@ -17,6 +17,7 @@ next generation.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Iterator
 from dataclasses import dataclass
 
@@ -28,6 +29,7 @@ from torchrl.envs import TransformedEnv
 from mol_torchrl.curriculum.base import Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.metrics import _velocity_command
+from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, positive_reward
 
 
 @dataclass
@@ -45,10 +47,13 @@ class Rollout:
         return self.fitness is not None
 
 
-def rollout_fitness(batch: TensorDictBase, objective_space: ObjectiveSpace) -> dict[str, torch.Tensor]:
+def rollout_fitness(
+    batch: TensorDictBase, objective_space: ObjectiveSpace, reward: TrackingRewardConfig
+) -> dict[str, torch.Tensor]:
     """Per env of a [n, T] batch: mean achieved velocity, mean positive reward, objectives."""
-    velocity = batch["next", "velocity"].mean(-2)
-    positive = batch["next", "reward_terms", "positive"].mean(-2).squeeze(-1)
+    step_velocity = batch["next", "velocity"]
+    velocity = step_velocity.mean(-2)
+    positive = positive_reward(batch["command"], step_velocity, reward).mean(-2).squeeze(-1)
     return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive)}
 
 
@@ -95,7 +100,9 @@ class CurriculumCollector:
         self.rollouts_per_generation = rollouts_per_generation
         self.total_rollouts = total_rollouts
         self.rollouts_done = start_rollout
+        self.curriculum_seconds = 0.0  # time in ask/tell and fitness during the last iteration
         steps = env.base_env.episode_steps
+        collector_kwargs.setdefault("track_traj_ids", False)  # nothing reads them; a copy per step saved
         self.collector = Collector(
             env, policy, frames_per_batch=num_envs * steps, total_frames=-1, reset_at_each_iter=True,
             auto_register_policy_transforms=False,
@@ -106,19 +113,22 @@ class CurriculumCollector:
         batches = iter(self.collector)
         while self.total_rollouts is None or self.rollouts_done < self.total_rollouts:
             index = self.rollouts_done % self.rollouts_per_generation
+            tick = time.perf_counter()
             population = self.curriculum.ask()
             if index == 0 or self.transform.commands is None:
                 self.transform.set_commands(population["command"].reshape(*self.env.batch_size, -1))
+            asked = time.perf_counter()
             batch = next(batches)
+            collected = time.perf_counter()
             self.rollouts_done += 1
             fitness = None
+            generation = self.curriculum.generation
             if index == self.rollouts_per_generation - 1:
-                measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space)
+                measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space,
+                                           self.transform.reward_config)
                 fitness = population.clone().update(measured)
-                generation = self.curriculum.generation
                 self.curriculum.tell(fitness)
-            else:
-                generation = self.curriculum.generation
+            self.curriculum_seconds = (asked - tick) + (time.perf_counter() - collected)
             yield Rollout(batch, generation, index, population, fitness)
 
     def shutdown(self) -> None:

@@ -18,7 +18,7 @@ from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.quadruped import OBSERVATION_DIM
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim, substeps_for
-from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, tracking_reward
+from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, reward_terms
 
 ENV_ID = "mol_torchrl/Quadruped-v0"
 
@@ -80,7 +80,7 @@ class QuadrupedGymEnv(gymnasium.Env):
         self._steps += 1
         block = self.sim.features_block()
         f = {name: torch.from_numpy(block[:, cols]) for name, cols in COLUMNS.items()}
-        terms = tracking_reward(
+        terms = reward_terms(
             torch.from_numpy(self.command[None]), f["velocity"], f["up"], f["base_height"], f["joint_vel"],
             self.reward_config,
         )

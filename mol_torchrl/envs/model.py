@@ -5,6 +5,12 @@ the joints ``{leg}_hip_abduction``, ``{leg}_hip_flexion``, ``{leg}_knee``, each 
 position actuator of the same name; feet geoms ``{leg}_foot``; a free-floating base body; a
 standing keyframe. Another model (a Unitree Go2 from MuJoCo Menagerie, say) either follows it or
 passes its own names through ``joint_names`` / ``actuator_names`` / ``foot_geoms``.
+
+Every model gets the sensors the env observes (``FEATURE_SENSORS``), appended after its own: a
+site at the base's origin carries a velocimeter, a gyro and the world's z axis in the base frame,
+then the 12 joints' positions and velocities, the base's up axis and position. MuJoCo computes
+them inside its C step, and ``mujoco.batch`` exposes them as one live ``sensordata`` view, so the
+features of a step are one gather instead of a quaternion algebra in numpy.
 """
 
 from __future__ import annotations
@@ -52,10 +58,42 @@ class QuadrupedModel:
     joint_high: np.ndarray
     keyframe: int
     base_touch_adr: int | None  # sensordata address of a base touch sensor, if any
+    feature_adr: int  # sensordata address of the first of FEATURE_SENSORS
 
     @property
     def nominal_height(self) -> float:
         return float(self.stand_qpos[2])
+
+
+# the sensors added to every model, in sensordata order: (name, size)
+FEATURE_SENSORS = (
+    ("lin_vel", 3),  # velocimeter at the base: linear velocity in the base frame
+    ("ang_vel", 3),  # gyro at the base: angular velocity in the base frame
+    ("world_z", 3),  # the world's z axis in the base frame (minus the projected gravity)
+    ("joint_pos", 12),  # canonical joint order
+    ("joint_vel", 12),
+    ("up", 3),  # the base's z axis in the world frame
+    ("base_pos", 3),  # the base's origin in the world frame
+)
+BASE_SITE = "mol_base"
+
+
+def _add_feature_sensors(spec: mujoco.MjSpec, base_body: int, joint_names: Sequence[str]) -> None:
+    """Append ``FEATURE_SENSORS`` to ``spec``, on a new site at the origin of body ``base_body``."""
+    spec.bodies[base_body].add_site(name=BASE_SITE)
+    sensor, obj = mujoco.mjtSensor, mujoco.mjtObj
+
+    def add(name, kind, objtype, objname, **ref):
+        spec.add_sensor(name=f"mol_{name}", type=kind, objtype=objtype, objname=objname, **ref)
+
+    add("lin_vel", sensor.mjSENS_VELOCIMETER, obj.mjOBJ_SITE, BASE_SITE)
+    add("ang_vel", sensor.mjSENS_GYRO, obj.mjOBJ_SITE, BASE_SITE)
+    add("world_z", sensor.mjSENS_FRAMEZAXIS, obj.mjOBJ_BODY, "world", reftype=obj.mjOBJ_SITE, refname=BASE_SITE)
+    for kind, part in ((sensor.mjSENS_JOINTPOS, "pos"), (sensor.mjSENS_JOINTVEL, "vel")):
+        for joint in joint_names:
+            add(f"{joint}_{part}", kind, obj.mjOBJ_JOINT, joint)
+    add("up", sensor.mjSENS_FRAMEZAXIS, obj.mjOBJ_SITE, BASE_SITE)
+    add("base_pos", sensor.mjSENS_FRAMEPOS, obj.mjOBJ_SITE, BASE_SITE)
 
 
 def _ids(model: mujoco.MjModel, obj: mujoco.mjtObj, names: Sequence[str], what: str) -> np.ndarray:
@@ -84,7 +122,8 @@ def load_quadruped(
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL
     if not path.is_file():
         raise FileNotFoundError(f"model_path={str(path)!r} is not a file; expected an MJCF (.xml).")
-    mj = mujoco.MjModel.from_xml_path(str(path))
+    spec = mujoco.MjSpec.from_file(str(path))
+    mj = spec.compile()
     if mj.nu != 12:
         raise ValueError(f"The model at {str(path)!r} has {mj.nu} actuators; expected 12 (a 12-DoF quadruped).")
     if mj.njnt < 1 or mj.jnt_type[0] != mujoco.mjtJoint.mjJNT_FREE:
@@ -92,12 +131,16 @@ def load_quadruped(
     if timestep is not None:
         if timestep <= 0:
             raise ValueError(f"timestep={timestep} must be > 0 seconds.")
-        mj.opt.timestep = timestep
+        spec.option.timestep = timestep
 
     joint_names = tuple(joint_names or JOINT_NAMES)
     if len(joint_names) != 12:
         raise ValueError(f"joint_names has {len(joint_names)} names; expected 12.")
     actuator_names = tuple(actuator_names or joint_names)
+    _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")  # every name resolves, before the spec uses them
+    sensors_before = mj.nsensordata
+    _add_feature_sensors(spec, int(mj.jnt_bodyid[0]), joint_names)
+    mj = spec.compile()
     joints = _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")
     acts = _ids(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_names, "actuator")
     feet = _ids(mj, mujoco.mjtObj.mjOBJ_GEOM, tuple(foot_geoms or FOOT_GEOMS), "foot geom")
@@ -149,6 +192,7 @@ def load_quadruped(
         joint_high=joint_high,
         keyframe=int(key),
         base_touch_adr=int(mj.sensor_adr[touch]) if touch >= 0 else None,
+        feature_adr=int(sensors_before),
     )
 
 

@@ -12,6 +12,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim, substeps_for
@@ -21,9 +22,12 @@ BACKENDS = ("cpu", "warp")
 # the policy's observation: the first features of QuadrupedSim.features_block()
 OBSERVATION_LAYOUT = FEATURES[:6]
 OBSERVATION_DIM = sum(size for _, size in OBSERVATION_LAYOUT)
-# the features reported under their own key, for rewards, metrics and visualisation
-_EXTRA_KEYS = {key: COLUMNS[key] for key in ("velocity", "base_height", "up", "joint_pos", "joint_vel")}
-_EXTRA_KEYS["applied_action"] = COLUMNS["last_action"]
+# the output keys and their columns of the feature block: the observation, then the features
+# reported under their own key, for rewards, metrics and visualisation
+_KEYS = {"observation": slice(0, OBSERVATION_DIM)}
+_KEYS.update({key: COLUMNS[key] for key in ("velocity", "base_height", "up", "joint_pos", "joint_vel")})
+_KEYS["applied_action"] = COLUMNS["last_action"]
+_FLAGS = ("unstable", "terminated", "truncated", "done")
 
 
 class QuadrupedEnv(EnvBase):
@@ -158,29 +162,26 @@ class QuadrupedEnv(EnvBase):
         return self.sim.unstable_total
 
     # ---------------------------------------------------------------- observation
-    def _output(self, unstable: np.ndarray, terminal: bool) -> TensorDict:
+    def _output(self, unstable: np.ndarray | None, terminal: bool) -> TensorDict:
         """The output tensordict of the current state, every observation key a view of one new
-        tensor; with ``terminal``, the reward and the done flags of a step too. The sim's arrays
-        are numpy (cpu backend) or device tensors (warp): ``torch.as_tensor`` copies neither."""
+        array; with ``terminal``, the reward and the done flags of a step too. The sim's arrays are
+        numpy (cpu backend: the flags are numpy ops too, then shared with torch without a copy) or
+        device tensors (warp)."""
         raw = self.sim.features_block()
-        block = torch.as_tensor(raw)
-        source = {"observation": block[:, :OBSERVATION_DIM]}
-        source.update({key: block[:, cols] for key, cols in _EXTRA_KEYS.items()})
-        unstable_t = torch.as_tensor(unstable).reshape(-1, 1)
-        source["unstable"] = unstable_t
+        x = xp(raw)
+        if unstable is None:
+            unstable = x.zeros_like(raw[:, 0]) > 0
         if terminal:
-            terminated = torch.as_tensor(self.sim.fallen(raw)).reshape(-1, 1) & ~unstable_t
-            truncated = torch.as_tensor(self._steps >= self.episode_steps).reshape(-1, 1) | unstable_t
-            source.update(
-                reward=torch.zeros(self.num_envs, 1, device=block.device),
-                terminated=terminated,
-                truncated=truncated,
-                done=terminated | truncated,
-            )
+            terminated = self.sim.fallen(raw) & ~unstable
+            truncated = (self._steps >= self.episode_steps) | unstable
         else:
-            flags = torch.zeros(self.num_envs, 1, dtype=torch.bool, device=block.device)
-            source.update(terminated=flags, truncated=flags.clone(), done=flags.clone())
-        if block.device != self.device:
+            terminated = truncated = x.zeros_like(unstable)
+        flags = x.stack((unstable, terminated, truncated, terminated | truncated), axis=1)[:, :, None]
+        source = {key: to_torch(raw[:, cols]) for key, cols in _KEYS.items()}
+        source.update({key: to_torch(flags[:, k]) for k, key in enumerate(_FLAGS)})
+        if terminal:
+            source["reward"] = to_torch(x.zeros_like(raw[:, :1]))  # the task's transforms pay the reward
+        if source["observation"].device != self.device:
             source = {key: value.to(self.device, non_blocking=True) for key, value in source.items()}
         # every value is built here with the right shape and device: skip TensorDict's checks
         return TensorDict._new_unsafe(source, batch_size=self.batch_size, device=self.device)
@@ -195,7 +196,7 @@ class QuadrupedEnv(EnvBase):
                 mask = None
         self.sim.reset(mask, rng=self._rng)
         self._steps[slice(None) if mask is None else mask] = 0
-        return self._output(np.zeros(self.num_envs, dtype=bool), terminal=False)
+        return self._output(None, terminal=False)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         action = tensordict.get("action")

@@ -3,10 +3,13 @@
 :class:`QuadrupedSim` is the physics shared by :class:`~mol_torchrl.envs.QuadrupedEnv` (TorchRL,
 N envs) and the gymnasium env (one env). It turns actions into position targets, steps all
 simulations at once in MuJoCo's own thread pool, resets some or all of them, detects unstable
-ones, and computes the features every consumer reads, from live numpy views of the batch's
-``qpos``/``qvel``/``ctrl`` rows. No Python loop runs per env or per substep, and the per-step
-arithmetic is plain numpy: on [N, 3] arrays its ops cost about a microsecond each, several times
-less than torch's dispatch, and they run every control step.
+ones, and reads the features every consumer needs from MuJoCo's own sensors (added to every model
+by :func:`~mol_torchrl.envs.model.load_quadruped`), computed inside the C step at the new state: the
+batch is persistent, so ``step(stage=mjSTAGE_VEL)`` costs nothing extra (its next step continues
+from those stages; measured equal in speed and bit-identical in trajectory to a plain batch). No
+Python loop runs per env or per substep; a step's features are one gather from the live
+``sensordata`` view plus three numpy ops (numpy: on [N, 3] arrays its ops cost a few microseconds,
+several times less than torch's dispatch).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import mujoco
 import numpy as np
 from mujoco.batch import Batch, SimulationError
 
-from mol_torchrl.envs.model import QuadrupedModel
+from mol_torchrl.envs.model import FEATURE_SENSORS, QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
 
 # MuJoCo checks qpos, qvel and qacc for NaN, inf or huge values at every substep; when one fails it
@@ -43,23 +46,32 @@ for _name, _size in FEATURES:
     COLUMNS[_name] = slice(_start, _start + _size)
 
 
-def feature_parts(qpos, qvel, rotation, lin_vel, qpos_idx, dof_idx, stand, last_action) -> tuple:
-    """The arrays of ``FEATURES`` in order, from numpy arrays or torch tensors alike (both
-    backends concatenate these, so the column layout lives here only)."""
-    joint_pos = qpos[:, qpos_idx]
-    return (
-        lin_vel,
-        qvel[:, 3:6],
-        -rotation[:, 2, :],
-        joint_pos - stand,
-        qvel[:, dof_idx],
-        last_action,
-        lin_vel[:, :2],
-        qvel[:, 5:6],
-        qpos[:, 2:3],
-        rotation[:, :, 2],
-        joint_pos,
-    )
+SENSOR = {}  # FEATURE_SENSORS name -> its offset from the model's feature_adr
+for _name, _size in FEATURE_SENSORS:
+    _start = sum(c.stop - c.start for c in SENSOR.values())
+    SENSOR[_name] = slice(_start, _start + _size)
+
+
+def _sensor_gather(model: QuadrupedModel) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The sensordata column of each feature column but ``last_action``'s, with the sign and offset
+    that make it the feature: ``feature = sign * sensordata[:, column] - offset``."""
+    at = lambda name: list(range(SENSOR[name].start, SENSOR[name].stop))  # noqa: E731
+    columns = {
+        "lin_vel": at("lin_vel"),
+        "ang_vel": at("ang_vel"),
+        "projected_gravity": at("world_z"),  # with sign -1: gravity points down the world's z
+        "joint_offset": at("joint_pos"),  # minus the standing pose
+        "joint_vel": at("joint_vel"),
+        "velocity": at("lin_vel")[:2] + at("ang_vel")[2:],  # (vx, vy) in the base frame, yaw rate
+        "base_height": at("base_pos")[2:],
+        "up": at("up"),
+        "joint_pos": at("joint_pos"),
+    }
+    names = [name for name, _ in FEATURES if name != "last_action"]
+    gather = model.feature_adr + np.concatenate([columns[n] for n in names])
+    sign = np.concatenate([np.full(len(columns[n]), -1.0 if n == "projected_gravity" else 1.0) for n in names])
+    offset = np.concatenate([model.stand if n == "joint_offset" else np.zeros(len(columns[n])) for n in names])
+    return gather, sign, offset
 
 
 def substeps_for(control_period: float, timestep: float) -> int:
@@ -68,16 +80,6 @@ def substeps_for(control_period: float, timestep: float) -> int:
     if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
         raise ValueError(f"control_period={control_period} must be a positive multiple of timestep={timestep}.")
     return substeps
-
-
-def rotation_matrices(quat: np.ndarray) -> np.ndarray:
-    """[N, 3, 3] body-to-world rotations from [N, 4] unit quaternions (w, x, y, z)."""
-    w, x, y, z = quat[:, 0], quat[:, 1], quat[:, 2], quat[:, 3]
-    r = np.empty((quat.shape[0], 3, 3))
-    r[:, 0, 0], r[:, 0, 1], r[:, 0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)
-    r[:, 1, 0], r[:, 1, 1], r[:, 1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)
-    r[:, 2, 0], r[:, 2, 1], r[:, 2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)
-    return r
 
 
 class QuadrupedSim:
@@ -120,11 +122,15 @@ class QuadrupedSim:
             raise ValueError(f"fall_tilt_degrees={fall_tilt_degrees} must lie in (0, 180].")
         self._min_up_z = float(np.cos(np.radians(fall_tilt_degrees)))
         self.fall_height = fall_height
-        self.batch = Batch(model.mj, num_envs, nthread)
+        # persistent: one MjData per simulation, so that the sensors computed at the end of a step
+        # (stage VEL) are where the next step starts from, at no extra cost
+        self.batch = Batch(model.mj, num_envs, nthread, persistent=True)
         self.qpos = self.batch.bind("qpos")
         self.qvel = self.batch.bind("qvel")
         self.ctrl = self.batch.bind("ctrl")
-        self._sensordata = self.batch.bind("sensordata") if model.base_touch_adr is not None else None
+        self.sensordata = self.batch.bind("sensordata")
+        self._gather, self._sign, self._offset = _sensor_gather(model)
+        self._split = COLUMNS["last_action"].start
         self._warnings = self.batch.warning  # (N, nwarning, [lastinfo, number]), live
         self.last_action = np.zeros((num_envs, 12))
         self.unstable_total = 0  # unstable simulations reset since construction
@@ -146,7 +152,7 @@ class QuadrupedSim:
         self.ctrl[:, m.act_idx] = np.clip(m.stand + self.action_scale * self.last_action, m.ctrl_low, m.ctrl_high)
         before = self._warnings[:, _INSTABILITY, 1].sum(1)
         try:
-            self.batch.step(nstep=self.substeps)
+            self.batch.step(nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
             failed = None
         except SimulationError as err:  # MuJoCo raised in these simulations only
             failed = err.ids
@@ -174,16 +180,21 @@ class QuadrupedSim:
             self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, self.qvel.shape[1]))
         self.last_action[ids] = 0.0
-        self.batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_ACC)  # sensors of the new state
+        self.forward(ids)  # sensors of the new state
+
+    def forward(self, ids: np.ndarray | None = None) -> None:
+        """Recompute the derived quantities (sensors included) of the current qpos and qvel, for
+        all simulations or ``ids``. Call it after writing ``qpos``/``qvel`` directly: the batch is
+        persistent, so its next step would otherwise start from the stages of the old state."""
+        self.batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_ACC)
 
     # ---------------------------------------------------------------- features
     def features_block(self) -> np.ndarray:
         """Every feature of ``FEATURES``, side by side in one new float32 array [N, 76]."""
-        m = self.model
-        r = rotation_matrices(self.qpos[:, 3:7])
-        lin_vel = np.einsum("nji,nj->ni", r, self.qvel[:, 0:3])  # R^T v: world -> body
-        parts = feature_parts(self.qpos, self.qvel, r, lin_vel, m.qpos_idx, m.dof_idx, m.stand, self.last_action)
-        return np.concatenate(parts, axis=1, dtype=np.float32)
+        f = self.sensordata[:, self._gather]
+        f *= self._sign
+        f -= self._offset
+        return np.concatenate((f[:, : self._split], self.last_action, f[:, self._split :]), axis=1, dtype=np.float32)
 
     def fallen(self, block: np.ndarray) -> np.ndarray:
         """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
@@ -197,6 +208,6 @@ class QuadrupedSim:
 
     def base_contact(self) -> np.ndarray:
         """Bool [N]: the base touches something (from the ``base_touch`` sensor, if the model has it)."""
-        if self._sensordata is None:
+        if self.model.base_touch_adr is None:
             return np.zeros(self.num_envs, dtype=bool)
-        return self._sensordata[:, self.model.base_touch_adr] > 0
+        return self.sensordata[:, self.model.base_touch_adr] > 0

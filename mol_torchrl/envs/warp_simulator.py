@@ -19,7 +19,7 @@ import torch
 
 from mol_torchrl.envs.model import QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
-from mol_torchrl.envs.simulator import COLUMNS, feature_parts
+from mol_torchrl.envs.simulator import COLUMNS
 
 # MuJoCo's C engine resets a simulation whose qpos, qvel or qacc is NaN, inf or beyond 1e10
 # (mjMAXVAL); mujoco-warp does not check, so this backend does it in torch after each control step.
@@ -228,6 +228,26 @@ class WarpQuadrupedSim:
 
     def set_rng_state(self, state: dict) -> None:
         self._generator.set_state(torch.tensor(state["torch_generator"], dtype=torch.uint8))
+
+
+def feature_parts(qpos, qvel, rotation, lin_vel, qpos_idx, dof_idx, stand, last_action) -> tuple:
+    """The tensors of ``simulator.FEATURES`` in order, from qpos and qvel (mujoco-warp's sensors lag
+    a substep behind the state after a step, so this backend derives the features itself; the
+    parity test holds it to the CPU backend's sensors)."""
+    joint_pos = qpos[:, qpos_idx]
+    return (
+        lin_vel,
+        qvel[:, 3:6],
+        -rotation[:, 2, :],
+        joint_pos - stand,
+        qvel[:, dof_idx],
+        last_action,
+        lin_vel[:, :2],
+        qvel[:, 5:6],
+        qpos[:, 2:3],
+        rotation[:, :, 2],
+        joint_pos,
+    )
 
 
 def rotation_matrices(quat: torch.Tensor) -> torch.Tensor:

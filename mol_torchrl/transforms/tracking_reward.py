@@ -24,6 +24,11 @@ of legged_gym / MuJoCo Playground, ``exp(-|v_xy - c_xy|^2 / sigma) + 0.5 exp(-(w
 sigma)`` (in [0, 1.5]), the reward our learning probe used; the paper's positive part is still
 computed (``positive``) and remains the fitness of Algorithm 1.
 
+Every function takes torch tensors or numpy arrays alike and answers in the same kind (they use
+only what both namespaces share: ``axis``/``keepdims``, ``clip``, ``concatenate``): the task
+transform pays the reward every step in numpy on the CPU, where an op on [N, 3] arrays costs a
+third of torch's dispatch, and in torch on a GPU.
+
 Where the angle is undefined:
 - a zero command (``|c| < eps`` after scaling) asks the robot to stand still; the direction then
   carries no information, so the angle term equals the magnitude term (perfect standing scores 2,
@@ -39,15 +44,19 @@ from dataclasses import dataclass
 
 import torch
 
+from mol_torchrl.array_namespace import xp
+
 EPS = 1e-6
+# the terms of reward_terms() that are logged, in order
+REWARD_TERMS = ("angle", "magnitude", "positive", "upright", "height", "joint_velocity", "negative", "fall")
 
 
-def normalized_reward(value: torch.Tensor, low: float, high: float, exponent: float, invert: bool) -> torch.Tensor:
+def normalized_reward(value: torch.Tensor, low: float, high, exponent: float, invert: bool) -> torch.Tensor:
     """Eq. (1): min-max normalise ``value`` to [low, high] (clipped to [0, 1]), invert if small is
-    good, raise to ``exponent``."""
-    if not high > low:
+    good, raise to ``exponent``. ``high`` may be an array of per-feature bounds on the last axis."""
+    if isinstance(high, (int, float)) and not high > low:  # array bounds: checked by their owner
         raise ValueError(f"eq. (1) needs high > low; got low={low}, high={high}.")
-    norm = ((value - low) / (high - low)).clamp(0.0, 1.0)
+    norm = xp(value).clip((value - low) / (high - low), 0.0, 1.0)
     return (1.0 - norm if invert else norm) ** exponent
 
 
@@ -73,6 +82,13 @@ class TrackingRewardConfig:
             raise ValueError(f"fall_penalty={self.fall_penalty}; expected >= 0 (it is subtracted on a fall).")
         if any(s <= 0 for s in self.command_scale):
             raise ValueError(f"command_scale={self.command_scale} must be positive in every dimension.")
+        for name in ("height_tolerance", "max_joint_speed", "kernel_sigma"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name}={getattr(self, name)}: expected > 0.")
+
+    def scale_tensor(self, like: torch.Tensor) -> torch.Tensor:
+        """``command_scale`` as an array of ``like``'s kind, dtype and device."""
+        return xp(like).asarray(self.command_scale, dtype=like.dtype, device=like.device)
 
     @property
     def max_magnitude(self) -> float:
@@ -82,29 +98,88 @@ class TrackingRewardConfig:
 
 def positive_terms(command: torch.Tensor, velocity: torch.Tensor, cfg: TrackingRewardConfig) -> dict[str, torch.Tensor]:
     """The positive part's terms [..., 1] for commands and achieved velocities [..., 3]."""
-    scale = torch.as_tensor(cfg.command_scale, dtype=velocity.dtype, device=velocity.device)
-    c, v = command.to(velocity.dtype) / scale, velocity / scale
-    c_norm, v_norm = c.norm(dim=-1, keepdim=True), v.norm(dim=-1, keepdim=True)
-    cos = (c * v).sum(-1, keepdim=True) / (c_norm * v_norm).clamp_min(EPS * EPS)
-    angle = torch.where(v_norm < EPS, math.pi / 2, torch.arccos(cos.clamp(-1.0, 1.0)))
-    magnitude = normalized_reward((c_norm - v_norm).abs(), 0.0, cfg.max_magnitude, cfg.exponent, invert=True)
+    x, scale = xp(velocity), cfg.scale_tensor(velocity)
+    c, v = x.asarray(command, dtype=velocity.dtype) / scale, velocity / scale
+    c_norm, v_norm = (x.sqrt(x.sum(a * a, axis=-1, keepdims=True)) for a in (c, v))
+    cos = x.sum(c * v, axis=-1, keepdims=True) / x.clip(c_norm * v_norm, EPS * EPS, None)
+    angle = x.where(v_norm < EPS, math.pi / 2, x.arccos(x.clip(cos, -1.0, 1.0)))
+    magnitude = normalized_reward(abs(c_norm - v_norm), 0.0, cfg.max_magnitude, cfg.exponent, invert=True)
     angle_term = normalized_reward(angle, 0.0, math.pi, cfg.exponent, invert=True)
-    angle_term = torch.where(c_norm < EPS, magnitude, angle_term)
+    angle_term = x.where(c_norm < EPS, magnitude, angle_term)
     return {"angle": angle_term, "magnitude": magnitude}
+
+
+def positive_reward(command: torch.Tensor, velocity: torch.Tensor, cfg: TrackingRewardConfig) -> torch.Tensor:
+    """The positive part [..., 1] (angle + magnitude terms, in [0, 2]): Algorithm 1's fitness weight."""
+    terms = positive_terms(command, velocity, cfg)
+    return terms["angle"] + terms["magnitude"]
+
+
+PENALTIES = ("upright", "height", "joint_velocity")
+
+
+def penalties(up: torch.Tensor, base_height: torch.Tensor, joint_vel: torch.Tensor, cfg: TrackingRewardConfig):
+    """The negative part's terms side by side [..., 3] (``PENALTIES``), each in [-1, 0]: one eq. (1)
+    pass over the three features (this runs every step)."""
+    x = xp(up)
+    tilt = 1.0 - up[..., 2:3]
+    height_gap = abs(base_height - cfg.nominal_height)
+    joint_speed = x.sqrt(x.mean(joint_vel * joint_vel, axis=-1, keepdims=True))
+    features = x.concatenate((tilt, height_gap, joint_speed), axis=-1)
+    high = x.asarray((1.0, cfg.height_tolerance, cfg.max_joint_speed), dtype=features.dtype, device=features.device)
+    return -normalized_reward(features, 0.0, high, cfg.exponent, invert=False)
 
 
 def negative_terms(
     up: torch.Tensor, base_height: torch.Tensor, joint_vel: torch.Tensor, cfg: TrackingRewardConfig
 ) -> dict[str, torch.Tensor]:
-    """The penalties [..., 1], each in [-1, 0]."""
-    tilt = 1.0 - up[..., 2:3]
-    height_gap = (base_height - cfg.nominal_height).abs()
-    joint_speed = joint_vel.pow(2).mean(-1, keepdim=True).sqrt()
-    return {
-        "upright": -normalized_reward(tilt, 0.0, 1.0, cfg.exponent, invert=False),
-        "height": -normalized_reward(height_gap, 0.0, cfg.height_tolerance, cfg.exponent, invert=False),
-        "joint_velocity": -normalized_reward(joint_speed, 0.0, cfg.max_joint_speed, cfg.exponent, invert=False),
-    }
+    """The penalties [..., 1] by name, each in [-1, 0]."""
+    values = penalties(up, base_height, joint_vel, cfg)
+    return {name: values[..., k : k + 1] for k, name in enumerate(PENALTIES)}
+
+
+def kernel_term(command: torch.Tensor, velocity: torch.Tensor, cfg: TrackingRewardConfig) -> torch.Tensor:
+    """legged_gym's exponential tracking kernel [..., 1], in [0, 1.5]."""
+    x = xp(velocity)
+    error = (velocity - x.asarray(command, dtype=velocity.dtype)) / cfg.scale_tensor(velocity)
+    square = error * error
+    xy = x.exp(x.sum(square[..., :2], axis=-1, keepdims=True) / -cfg.kernel_sigma)
+    return xy + 0.5 * x.exp(square[..., 2:3] / -cfg.kernel_sigma)
+
+
+def _total(tracking: torch.Tensor, negative: torch.Tensor, fell: torch.Tensor | None, cfg: TrackingRewardConfig):
+    """The reward from its tracking and negative parts: floored at 0, then the fall term."""
+    x = xp(tracking)
+    reward = x.clip(tracking + negative, 0.0, None)
+    fall = None
+    if fell is not None and cfg.fall_penalty > 0:
+        fall = -cfg.fall_penalty * x.asarray(fell, dtype=reward.dtype)
+        reward = reward + fall
+    return reward, fall
+
+
+def reward_terms(
+    command: torch.Tensor,
+    velocity: torch.Tensor,
+    up: torch.Tensor,
+    base_height: torch.Tensor,
+    joint_vel: torch.Tensor,
+    cfg: TrackingRewardConfig = TrackingRewardConfig(),
+    fell: torch.Tensor | None = None,
+) -> dict[str, torch.Tensor]:
+    """Every term of the reward (``REWARD_TERMS``), plus ``reward`` (the total, as
+    :func:`tracking_reward` computes it): for diagnostics, over whole batches at once."""
+    terms = positive_terms(command, velocity, cfg)
+    values = penalties(up, base_height, joint_vel, cfg)
+    terms.update({name: values[..., k : k + 1] for k, name in enumerate(PENALTIES)})
+    terms["positive"] = terms["angle"] + terms["magnitude"]
+    terms["negative"] = xp(values).sum(values, axis=-1, keepdims=True)
+    if cfg.kind == "exp_kernel":
+        terms["kernel"] = kernel_term(command, velocity, cfg)
+    tracking = terms["kernel"] if cfg.kind == "exp_kernel" else terms["positive"]
+    terms["reward"], fall = _total(tracking, terms["negative"], fell, cfg)
+    terms["fall"] = xp(velocity).zeros_like(terms["reward"]) if fall is None else fall
+    return terms
 
 
 def tracking_reward(
@@ -115,24 +190,14 @@ def tracking_reward(
     joint_vel: torch.Tensor,
     cfg: TrackingRewardConfig = TrackingRewardConfig(),
     fell: torch.Tensor | None = None,
-) -> dict[str, torch.Tensor]:
-    """Every term of the reward, plus ``positive``, ``negative``, ``fall`` (``-fall_penalty`` where
-    ``fell``, else 0) and ``reward`` (the total: >= 0 except on a penalised fall)."""
-    terms = positive_terms(command, velocity, cfg)
-    terms.update(negative_terms(up, base_height, joint_vel, cfg))
-    terms["positive"] = terms["angle"] + terms["magnitude"]
-    terms["negative"] = terms["upright"] + terms["height"] + terms["joint_velocity"]
+) -> torch.Tensor:
+    """The reward [..., 1] alone (>= 0 except on a penalised fall), computing only the terms it
+    sums: what the transform pays every step. Equal, bit for bit, to ``reward_terms(...)["reward"]``."""
+    values = penalties(up, base_height, joint_vel, cfg)
+    negative = xp(values).sum(values, axis=-1, keepdims=True)
     if cfg.kind == "exp_kernel":
-        scale = torch.as_tensor(cfg.command_scale, dtype=velocity.dtype, device=velocity.device)
-        error = (velocity - command.to(velocity.dtype)) / scale
-        terms["kernel"] = torch.exp(-error[..., :2].pow(2).sum(-1, keepdim=True) / cfg.kernel_sigma) + 0.5 * torch.exp(
-            -error[..., 2:3].pow(2) / cfg.kernel_sigma
-        )
-        terms["reward"] = (terms["kernel"] + terms["negative"]).clamp_min(0.0)
+        tracking = kernel_term(command, velocity, cfg)
     else:
-        terms["reward"] = (terms["positive"] + terms["negative"]).clamp_min(0.0)
-    terms["fall"] = torch.zeros_like(terms["reward"])
-    if fell is not None and cfg.fall_penalty > 0:
-        terms["fall"] = -cfg.fall_penalty * fell.to(terms["reward"].dtype)
-        terms["reward"] = terms["reward"] + terms["fall"]
-    return terms
+        pos = positive_terms(command, velocity, cfg)
+        tracking = pos["angle"] + pos["magnitude"]
+    return _total(tracking, negative, fell, cfg)[0]

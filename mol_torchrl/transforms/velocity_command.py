@@ -1,10 +1,11 @@
 """VelocityCommand: the command-conditioned locomotion task, as a TorchRL transform.
 
 It gives each env one velocity command (vx, vy, yaw rate), writes it into the observation and the
-env's state under ``"command"``, computes the paper's tracking reward from the command and the
-achieved state (every term under ``("reward_terms", name)``), and accumulates per-env episode
-statistics that it writes under ``("episode", name)`` on the step that ends an episode, so that a
-collector batch carries them.
+env's state under ``"command"`` (each step reads it back from the tensordict), and pays the
+tracking reward of the command and the achieved state. Per step it computes the reward alone; the
+reward's terms (the paper's positive part among them: the curriculum's fitness) are functions of
+keys every batch carries, so :func:`batch_reward_terms` computes them for a whole batch in one
+pass. Episode statistics compose on top with TorchRL's ``RewardSum`` and ``StepCounter``.
 
 Which command an env gets at a reset, for the envs being reset:
 1. ``resample="episode"``: a fresh draw from the source (uniform training);
@@ -22,14 +23,12 @@ from collections.abc import Callable
 
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Binary, Bounded, Composite, Unbounded
+from torchrl.data import Bounded, Composite
 from torchrl.envs import Transform
 
 from mol_torchrl.curriculum.command_space import CommandSpace
-from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, tracking_reward
+from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, reward_terms, tracking_reward
 
-REWARD_TERMS = ("angle", "magnitude", "positive", "upright", "height", "joint_velocity", "negative", "fall")
-EPISODE_STATS = ("mean_velocity", "steps", "positive", "reward", "fell")
 CommandSource = Callable[[int], torch.Tensor]  # num_envs -> [num_envs, 3] commands
 
 
@@ -59,7 +58,7 @@ class FixedCommands:
 
 
 class VelocityCommand(Transform):
-    """Inject velocity commands, compute the tracking reward, and record episode statistics.
+    """Inject velocity commands and pay the tracking reward.
 
     Args:
         source: where commands come from: a callable ``num_envs -> [num_envs, 3]``, a tensor of
@@ -98,8 +97,7 @@ class VelocityCommand(Transform):
         self.resample = resample
         self.reward_config = reward or TrackingRewardConfig(command_scale=tuple(self.space.half_range.tolist()))
         self.command_key = command_key
-        self.commands: torch.Tensor | None = None  # [*batch, 3], the truth for every env
-        self._stats: dict[str, torch.Tensor] | None = None
+        self.commands: torch.Tensor | None = None  # [*batch, 3], what the next reset gives every env
 
     # ---------------------------------------------------------------- commands
     def set_commands(self, commands: torch.Tensor) -> None:
@@ -137,81 +135,25 @@ class VelocityCommand(Transform):
         elif explicit and self.resample == "full_reset":
             self.commands = self._draw(n).reshape(self.commands.shape)
         tensordict_reset.set(self.command_key, self.commands.clone())
-        self._reset_stats(reset)
-        # the reward terms and episode statistics are observations: present, zero, at reset too
-        zeros = torch.zeros(*batch, 1, device=self.commands.device)
-        for name in REWARD_TERMS:
-            tensordict_reset.set(("reward_terms", name), zeros.clone())
-        self._write_episode(tensordict_reset, torch.zeros(*batch, 1, dtype=torch.bool, device=zeros.device))
         return tensordict_reset
 
     def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
-        command = self.commands
-        terms = tracking_reward(
-            command,
-            next_tensordict.get("velocity"),
-            next_tensordict.get("up"),
-            next_tensordict.get("base_height"),
-            next_tensordict.get("joint_vel"),
-            self.reward_config,
-            fell=next_tensordict.get("terminated"),
-        )
-        next_tensordict.set(self.command_key, command.clone())
-        next_tensordict.set("reward", terms["reward"])
-        for name in REWARD_TERMS:
-            next_tensordict.set(("reward_terms", name), terms[name])
-        self._record(next_tensordict, terms)
+        command = tensordict.get(self.command_key)
+        inputs = [command, *(next_tensordict.get(key) for key in ("velocity", "up", "base_height", "joint_vel",
+                                                                   "terminated"))]
+        on_cpu = command.device.type == "cpu"
+        if on_cpu:  # numpy: on [N, 3] arrays an op costs a third of torch's dispatch (the reward is ~30 ops)
+            inputs = [tensor.numpy() for tensor in inputs]
+        reward = tracking_reward(*inputs[:5], self.reward_config, fell=inputs[5])
+        if on_cpu:
+            reward = torch.from_numpy(reward)
+        next_tensordict.set(self.command_key, command)  # never written in place: shared, not copied
+        next_tensordict.set("reward", reward)
         return next_tensordict
-
-    # ---------------------------------------------------------------- episode statistics
-    def _reset_stats(self, reset: torch.Tensor) -> None:
-        shape, device = self.commands.shape[:-1], self.commands.device
-        if self._stats is None or self._stats["steps"].shape[:-1] != shape:
-            self._stats = {
-                "velocity_sum": torch.zeros(*shape, self.space.dim, device=device),
-                "steps": torch.zeros(*shape, 1, dtype=torch.int64, device=device),
-                "positive_sum": torch.zeros(*shape, 1, device=device),
-                "reward_sum": torch.zeros(*shape, 1, device=device),
-            }
-        for value in self._stats.values():
-            value[reset] = 0
-
-    def _record(self, next_tensordict: TensorDictBase, terms: dict[str, torch.Tensor]) -> None:
-        s = self._stats
-        s["velocity_sum"] += next_tensordict.get("velocity")
-        s["steps"] += 1
-        s["positive_sum"] += terms["positive"]
-        s["reward_sum"] += terms["reward"]
-        self._write_episode(next_tensordict, next_tensordict.get("done"), next_tensordict.get("terminated"))
-
-    def _write_episode(self, td: TensorDictBase, done: torch.Tensor, terminated: torch.Tensor | None = None) -> None:
-        """The statistics of the episodes that end here (where ``done``; zero elsewhere)."""
-        s = self._stats
-        steps = s["steps"].clamp_min(1)
-        ended = lambda value: torch.where(done, value, torch.zeros_like(value))  # noqa: E731
-        td.set(("episode", "mean_velocity"), ended(s["velocity_sum"] / steps))
-        td.set(("episode", "steps"), ended(s["steps"]))
-        td.set(("episode", "positive"), ended(s["positive_sum"] / steps))
-        td.set(("episode", "reward"), ended(s["reward_sum"] / steps))
-        td.set(("episode", "fell"), done & terminated if terminated is not None else done.clone())
 
     # ---------------------------------------------------------------- specs
     def transform_observation_spec(self, observation_spec: Composite) -> Composite:
-        shape, device = observation_spec.shape, observation_spec.device
-        observation_spec[self.command_key] = self._command_spec(shape, device)
-        scalar = lambda: Unbounded(shape=(*shape, 1), device=device)  # noqa: E731
-        observation_spec["reward_terms"] = Composite(
-            {name: scalar() for name in REWARD_TERMS}, shape=shape, device=device
-        )
-        observation_spec["episode"] = Composite(
-            mean_velocity=Unbounded(shape=(*shape, self.space.dim), device=device),
-            steps=Unbounded(shape=(*shape, 1), dtype=torch.int64, device=device),
-            positive=scalar(),
-            reward=scalar(),
-            fell=Binary(n=1, shape=(*shape, 1), dtype=torch.bool, device=device),
-            shape=shape,
-            device=device,
-        )
+        observation_spec[self.command_key] = self._command_spec(observation_spec.shape, observation_spec.device)
         return observation_spec
 
     def transform_state_spec(self, state_spec: Composite) -> Composite:
@@ -221,3 +163,11 @@ class VelocityCommand(Transform):
     def _command_spec(self, shape, device) -> Bounded:
         full = (*shape, self.space.dim)
         return Bounded(self.space.low.expand(full), self.space.high.expand(full), shape=full, device=device)
+
+
+def batch_reward_terms(batch: TensorDictBase, cfg: TrackingRewardConfig, command_key: str = "command") -> dict:
+    """Every term of the reward (``REWARD_TERMS``) for each step of a collected batch, in one pass:
+    the per-step reward is the same function of these keys, so nothing needs logging per step."""
+    nxt = batch.get("next")
+    return reward_terms(batch.get(command_key), nxt.get("velocity"), nxt.get("up"), nxt.get("base_height"),
+                        nxt.get("joint_vel"), cfg, fell=nxt.get("terminated"))

@@ -21,7 +21,9 @@ def default_blueprint() -> rrb.Blueprint:
                 ),
             ),
             rrb.Tabs(
+                rrb.TimeSeriesView(name="Grid evaluation", origin="/training/eval"),
                 rrb.TimeSeriesView(name="Reward", origin="/training/reward"),
+                rrb.TimeSeriesView(name="Curriculum", origin="/training/curriculum"),
                 rrb.TimeSeriesView(name="Metrics", origin="/training/metrics"),
                 rrb.TimeSeriesView(name="Losses", origin="/training/loss"),
             ),

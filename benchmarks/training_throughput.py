@@ -1,0 +1,244 @@
+"""Training throughput: the recipe's layers against MuJoCo's own batched stepping, in one script.
+
+For N envs and a control period, in short interleaved rounds (median of ``--rounds`` rollouts of
+400 steps each; a shared machine drifts):
+  (a) raw ``mujoco.batch.Batch`` of the env's own model on all cores, fed random position targets
+      (a fixed table of 64, as the env's random actions below), restarted from the env's reset
+      state every episode: the physics limit;
+  (b) ``TransformedEnv(QuadrupedEnv, VelocityCommand).rollout`` with a random policy (the same
+      table of actions, set by a one-line policy: no spec sampling);
+  (c) ``CurriculumCollector`` (TorchRL's ``Collector``) with the recipe's actor, NSGA-II;
+  (d) the recipe's real training iteration (recipes/ppo_mol.py at its defaults but N and the
+      period: collection, curriculum ask/tell and fitness, advantages, U epochs of PPO
+      minibatches, the per-rollout log row), after one warm-up iteration (which compiles).
+Env steps per second and the ratio to (a). ``--isolate`` times instead the components named in
+benchmarks/README.md (actor paths, TorchRL module outputs, the PPO minibatch step) one by one.
+
+    python benchmarks/training_throughput.py [--sizes 50 256] [--periods 0.02 0.1] [--rounds 3]
+    python benchmarks/training_throughput.py --isolate
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from mujoco.batch import Batch
+from tensordict import TensorDict
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+sys.path.insert(0, str(ROOT))
+
+import ppo_mol  # noqa: E402
+
+from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum  # noqa: E402
+from mol_torchrl.curriculum.collector import CurriculumCollector  # noqa: E402
+from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv  # noqa: E402
+from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss  # noqa: E402
+
+try:
+    from benchmarks.report import write_section
+except ImportError:  # run as a script from the repository root
+    from report import write_section
+
+STEPS = 400
+
+
+def action_table(n: int) -> torch.Tensor:
+    return torch.rand(64, n, 12, generator=torch.Generator().manual_seed(0)) * 2 - 1
+
+
+class Raw:
+    """(a): the env's model in a bare Batch on all cores, random targets, restarted per episode."""
+
+    def __init__(self, n: int, period: float):
+        env = QuadrupedEnv(n, seed=0, control_period=period)
+        env.reset()
+        q = env.quadruped
+        self.substeps = env.sim.substeps
+        self.batch = Batch(q.mj, n, os.cpu_count())
+        self.start = (env.sim.qpos.copy(), env.sim.qvel.copy())
+        self.qpos, self.qvel, self.ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
+        self.targets = np.clip(q.stand + 0.5 * action_table(n).numpy(), q.ctrl_low, q.ctrl_high)
+
+    def rollout(self) -> None:
+        self.qpos[:], self.qvel[:] = self.start
+        self.batch.forward()
+        for t in range(STEPS):
+            self.ctrl[:] = self.targets[t % 64]
+            self.batch.step(nstep=self.substeps)
+
+
+class EnvRollout:
+    """(b): the env and its task transform, as users compose them, under a random policy."""
+
+    def __init__(self, cfg: ppo_mol.Config, n: int):
+        self.env = ppo_mol.make_env(cfg, n, seed=0)
+        table, step = action_table(n), iter(range(10**9))
+        self.policy = lambda td: td.set("action", table[next(step) % 64])
+
+    def rollout(self) -> None:
+        self.env.rollout(STEPS, self.policy, break_when_any_done=False)
+
+
+class Collection:
+    """(c): the curriculum's TorchRL collector with the recipe's actor, one rollout per call."""
+
+    def __init__(self, cfg: ppo_mol.Config, n: int):
+        env = ppo_mol.make_env(cfg, n, seed=0)
+        actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM)
+        collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), n, seed=0),
+                                        rollouts_per_generation=cfg.rollouts_per_generation)
+        self.batches = iter(collector)
+
+    def rollout(self) -> None:
+        next(self.batches)
+
+
+class Training:
+    """(d): the recipe's loop body: one rollout, its PPO update and its log row per call."""
+
+    def __init__(self, cfg: ppo_mol.Config):
+        self.run = ppo_mol.build(cfg)
+        self.rollouts = iter(self.run.collector)
+        self.rollout()  # warm-up: compiles the PPO step for both minibatch shapes
+
+    def rollout(self) -> None:
+        run = self.run
+        rollout = next(self.rollouts)
+        batch = rollout.batch
+        run.norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
+        mean_reward = float(batch["next", "reward"].mean())
+        losses = run.update(batch)
+        ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
+        run.progress.rollouts += 1
+
+
+def ladder(n: int, period: float, rounds: int, out: Path) -> dict[str, float]:
+    cfg = ppo_mol.Config(num_envs=n, control_period=period, out=str(out / f"n{n}-p{period}"))
+    layers = {"(a) raw mujoco.batch": Raw(n, period), "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
+              "(c) CurriculumCollector + actor": Collection(cfg, n), "(d) recipe training iteration": Training(cfg)}
+    times = {name: [] for name in layers}
+    for _ in range(rounds):
+        for name, layer in layers.items():
+            tick = time.perf_counter()
+            layer.rollout()
+            times[name].append(time.perf_counter() - tick)
+    return {name: n * STEPS / statistics.median(t) for name, t in times.items()}
+
+
+def timed(fn, repeats: int = 300) -> float:
+    fn()
+    tick = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter() - tick) / repeats * 1e3
+
+
+def isolate() -> str:
+    """Components one by one, at the recipe's shapes (50 envs; minibatches of 313 samples)."""
+    from tensordict.nn import TensorDictModule
+    from torchrl.data import Bounded
+
+    torch.set_num_threads(1)
+    n, b = 50, 313
+    actor, critic, _ = make_actor_critic(Bounded(-1.0, 1.0, shape=(n, 12)), OBSERVATION_DIM)
+    policy = collection_policy(actor)
+    obs = TensorDict(observation=torch.randn(n, OBSERVATION_DIM), command=torch.rand(n, 3), batch_size=[n])
+    net = actor.module[0].module
+    plain = TensorDictModule(net, in_keys=["observation", "command"], out_keys=["loc", "scale"])
+    rows = []
+    with torch.no_grad():
+        rows.append(("actor network alone (nn.Module, 50 rows)",
+                     timed(lambda: net(obs["observation"], obs["command"]))))
+        rows.append(("  as a tensordict TensorDictModule (2 outputs)", timed(lambda: plain(obs.clone()))))
+        rows.append(("  as mol_torchrl KeyModule (2 outputs)", timed(lambda: actor.module[0](obs.clone()))))
+        rows.append(("TorchRL ProbabilisticActor (sample + log-prob)", timed(lambda: actor(obs.clone()))))
+        rows.append(("mol_torchrl GaussianPolicy (same draws)", timed(lambda: policy(obs.clone()))))
+        rows.append(("TensorDict.from_any(tensor), per output", timed(lambda: TensorDict.from_any(obs["command"]))))
+    loss = make_loss(actor, critic)
+    mb = TensorDict(observation=torch.randn(b, OBSERVATION_DIM), command=torch.rand(b, 3),
+                    action=torch.rand(b, 12) * 2 - 1, action_log_prob=torch.randn(b), advantage=torch.randn(b, 1),
+                    value_target=torch.randn(b, 1), state_value=torch.randn(b, 1), batch_size=[b])
+    for fused in (False, True):
+        optim = torch.optim.Adam(loss.parameters(), lr=1e-4, fused=fused)
+        rows.append((f"Adam step, {'fused' if fused else 'default (for-loop)'}", timed(optim.step)))
+
+    def step(grad_step):
+        optim.zero_grad()
+        grad_step(mb)
+        torch.nn.utils.clip_grad_norm_(loss.parameters(), 1.0)
+        optim.step()
+
+    def clip_ppo(td):
+        terms = loss(td)
+        (terms["loss_objective"] + terms["loss_critic"]).backward()
+
+    def by_hand(td):  # the same loss, written out: what TorchRL's plumbing costs on top
+        loc, scale = net(td["observation"], td["command"])
+        log_prob = torch.distributions.Normal(loc, scale).log_prob(td["action"]).sum(-1)
+        adv = td["advantage"].squeeze(-1)
+        adv = (adv - adv.mean()) / adv.std().clamp_min(1e-6)
+        ratio = (log_prob - td["action_log_prob"]).exp()
+        objective = -torch.min(ratio * adv, ratio.clamp(0.8, 1.2) * adv).mean()
+        value = critic.module(td["observation"], td["command"])
+        (objective + 0.5 * torch.nn.functional.smooth_l1_loss(value, td["value_target"])).backward()
+
+    rows.append(("PPO minibatch step, ClipPPOLoss, eager", timed(lambda: step(clip_ppo), 100)))
+    rows.append(("PPO minibatch step, the same loss by hand, eager", timed(lambda: step(by_hand), 100)))
+    compiled = torch.compile(clip_ppo)
+    tick = time.perf_counter()
+    compiled(mb)
+    compile_s = time.perf_counter() - tick
+    rows.append((f"PPO minibatch step, ClipPPOLoss, torch.compile (compiles in {compile_s:.0f} s)",
+                 timed(lambda: step(compiled), 100)))
+    flops = 3 * 2 * b * sum(p.numel() for p in (*net.mlp.parameters(), *critic.module.mlp.parameters()) if p.ndim == 2)
+    matmul = timed(lambda: torch.randn(b, 128) @ torch.randn(128, 128), 300)
+    rate = 2 * b * 128 * 128 / (matmul * 1e-3)
+    rows.append((f"  arithmetic floor at this machine's matmul rate ({rate / 1e9:.0f} GFLOP/s on one thread)",
+                 flops / rate * 1e3))
+    lines = ["| component | ms per call |", "|---|---|"] + [f"| {name} | {ms:.3f} |" for name, ms in rows]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--sizes", nargs="+", type=int, default=[50, 256])
+    parser.add_argument("--periods", nargs="+", type=float, default=[0.02, 0.1])
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--out", default="runs/training_throughput")
+    parser.add_argument("--isolate", action="store_true", help="time the components one by one instead")
+    parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
+    args = parser.parse_args()
+    if args.isolate:
+        text = isolate()
+        print(text)
+        if not args.no_write:
+            write_section("training_throughput_isolated", "Components timed one by one (one thread).\n\n" + text)
+        return
+    rows = ["| period (s) | N | layer | env steps/s | vs (a) |", "|---|---|---|---|---|"]
+    for period in args.periods:
+        for n in args.sizes:
+            result = ladder(n, period, args.rounds, Path(args.out))
+            raw = result["(a) raw mujoco.batch"]
+            for name, rate in result.items():
+                rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x |")
+                print(rows[-1], flush=True)
+    text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
+            f"{os.cpu_count()} cores; the recipe's defaults but N and the period "
+            f"(PPO: {ppo_mol.Config.updates_per_rollout} epochs x {ppo_mol.Config.minibatches} minibatches "
+            f"per rollout, compiled).\n\n" + "\n".join(rows))
+    print(text)
+    if not args.no_write:
+        write_section("training_throughput", text)
+
+
+if __name__ == "__main__":
+    main()
