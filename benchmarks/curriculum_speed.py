@@ -4,7 +4,8 @@ For n in {50, 1 000, 10 000}: each generation the algorithm asks n commands and 
 objectives for them (uniform random in [0, 1]^4, the same arrays for every contender).
 - NSGA-II (ours): full ask + tell (tournament, crossover, mutation, survival of 2n -> n);
   ``backend="auto"`` (moocore's C ranking on the CPU from 1 024 points) and ``backend="torch"``;
-- pymoo NSGA2: full ask + tell with the same operator family (UX, GM);
+- pymoo NSGA2: full ask + tell with the same operator family (UX, GM), duplicate elimination off
+  (ours does none; pymoo's default is on, and it dominated pymoo's time at n = 10 000);
 - pymoo RankAndCrowding alone: the survival of 2n -> n on the same data;
 - MOEA/D (ours): full ask + tell with the Das-Dennis weights nearest n (56, 969, 9 880);
 - pymoo MOEAD (Tchebycheff): one generation = n ask/tell of one offspring each (its loop).
@@ -62,7 +63,8 @@ def time_ours(algo, batches):
 
 
 def time_pymoo_nsga2(n, batches):
-    algo = NSGA2(pop_size=n, crossover=UX(), mutation=GM())
+    # no duplicate elimination: ours does none, and pymoo's default O(n^2) check dominated at n = 10 000
+    algo = NSGA2(pop_size=n, crossover=UX(), mutation=GM(), eliminate_duplicates=False)
     algo.setup(Commands(), seed=0)
     times = []
     for f in batches:

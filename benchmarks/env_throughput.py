@@ -11,11 +11,11 @@ paper's (0.1 s):
   (b0) QuadrupedEnv with action 0 (the physics regime of (a): isolates the env's overhead);
 and, at 0.02 s, against what a user would otherwise write, all doing the same work per env step
 (physics, observation and the tracking reward):
-  (b+r) QuadrupedEnv with random actions plus the tracking reward, computed batched;
+  (b+t) the stack users run, ``TransformedEnv(QuadrupedEnv, VelocityCommand)``, random actions;
   (c) TorchRL ``ParallelEnv`` with 2 workers, each a ``SerialEnv`` of our gymnasium env (``GymEnv``);
   (d) gymnasium ``AsyncVectorEnv`` of our gymnasium env (one process per env).
 Methods run in short blocks interleaved round-robin and report the median block, since absolute
-speed drifts on a shared machine; (c) and (d) are each measured beside (b+r) with no other
+speed drifts on a shared machine; (c) and (d) are each measured beside (b+t) with no other
 simulation alive. Figures go to benchmarks/README.md.
 
     python benchmarks/env_throughput.py [--sizes 1 16 64 256] [--rounds 5]
@@ -38,10 +38,10 @@ import mujoco
 import numpy as np
 import torch
 from mujoco.batch import Batch
-from torchrl.envs import GymEnv, ParallelEnv, SerialEnv
+from torchrl.envs import GymEnv, ParallelEnv, SerialEnv, TransformedEnv
 
 from mol_torchrl.envs import ENV_ID, QuadrupedEnv
-from mol_torchrl.transforms import tracking_reward
+from mol_torchrl.transforms import UniformCommands, VelocityCommand
 
 try:
     from benchmarks.report import write_section
@@ -103,36 +103,31 @@ class RawRandom(Raw):
 
 
 class Ours:
-    def __init__(self, n, period, amplitude, reward=False):
+    def __init__(self, n, period, amplitude, task=False):
         self.name = {
             (True, False): "(b) QuadrupedEnv, random actions",
             (False, False): "(b0) QuadrupedEnv, action 0",
-            (True, True): "(b+r) QuadrupedEnv + reward, random actions",
-        }[(bool(amplitude), reward)]
+            (True, True): "(b+t) TransformedEnv(QuadrupedEnv, VelocityCommand), random actions",
+        }[(bool(amplitude), task)]
         self.env = QuadrupedEnv(n, seed=0, control_period=period)
         self.substeps = self.env.sim.substeps
+        if task:  # the stack users run: the task's commands and reward on top of the env
+            self.env = TransformedEnv(self.env, VelocityCommand(UniformCommands(seed=1)))
         self.actions = random_actions(n) * amplitude
-        self.command = torch.rand(n, 3, generator=torch.Generator().manual_seed(1)) * 2 - 1
-        self.reward = reward
         self.td = self.env.reset()
 
     def run(self, steps):
         td = self.td
         for t in range(steps):
             td["action"] = self.actions[t % 64]
-            td, nxt = self.env.step_and_maybe_reset(td)
-            if self.reward:
-                out = td["next"]
-                tracking_reward(self.command, out["velocity"], out["up"], out["base_height"], out["joint_vel"])
-            td = nxt
+            _, td = self.env.step_and_maybe_reset(td)
         self.td = td
 
 
 class TorchRLParallel:
-    name = "(c) TorchRL ParallelEnv(2) of GymEnv"
-
     def __init__(self, n, period):
-        workers = 2 if n >= 2 else 1
+        workers = 2 if n >= 2 else 1  # one env cannot be split: at N = 1, one worker
+        self.name = f"(c) TorchRL ParallelEnv({workers}) of GymEnv"
         per_worker = n // workers
         make = lambda: SerialEnv(per_worker, lambda: GymEnv(ENV_ID, control_period=period))  # noqa: E731
         self.env = ParallelEnv(workers, make, mp_start_method="fork")
@@ -254,7 +249,7 @@ def main() -> None:
             print(f"    (b) / (a') = {rates[methods[2]] / rates[methods[1]]:.2f}x", flush=True)
             del methods
     for n in args.sizes:
-        ours = Ours(n, 0.02, 1.0, reward=True)
+        ours = Ours(n, 0.02, 1.0, task=True)
         for make in (TorchRLParallel, GymAsync):
             other = make(n, 0.02)
             rates = measure([ours, other], args.rounds)
@@ -273,7 +268,7 @@ def main() -> None:
             still_ratio = get["(b0) QuadrupedEnv, action 0"] / get[Raw.name]
             limits.append(f"| {p} | {n} | {random_ratio:.2f}x | {still_ratio:.2f}x |")
     limits = ["| control period (s) | N | (b) / (a') | (b0) / (a) |", "|---|---|---|---|"] + limits
-    others = ["| N | (b+r) QuadrupedEnv + reward | alternative | its env steps/s | (b+r) / alternative |"]
+    others = ["| N | (b+t) our env + task stack | alternative | its env steps/s | (b+t) / alternative |"]
     others.append("|---" * 5 + "|")
     others += [f"| {n} | {ours:,.0f} | {name} | {other:,.0f} | {ours / other:.2f}x |"
                for n, name, ours, other in versus]
@@ -285,7 +280,8 @@ def main() -> None:
             + "\n".join(table)
             + "\n\nThe env against the limit in its own physics regime:\n\n"
             + "\n".join(limits)
-            + "\n\nAgainst the alternatives, same work per env step (0.02 s):\n\n"
+            + "\n\nAgainst the alternatives, same work per env step (0.02 s: physics, observation, the tracking "
+            "reward; the gymnasium env also reports every reward term in its info):\n\n"
             + "\n".join(others),
         )
 

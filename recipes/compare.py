@@ -28,6 +28,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from mol_torchrl.analysis import figures, report  # noqa: E402
+from mol_torchrl.curriculum import parse_curriculum  # noqa: E402
 from mol_torchrl.trials import run_trial  # noqa: E402
 
 sys.path.insert(0, str(ROOT / "benchmarks"))
@@ -62,6 +63,15 @@ PRESETS = {
 }
 
 
+def method_label(label: str) -> str:
+    """A --methods entry: a curriculum of the recipe, variants included (argparse type)."""
+    try:
+        parse_curriculum(label)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+    return label
+
+
 def trial_command(out: Path, method: str, scenario: str, seed: int, preset: str | None, extra: str) -> list[str]:
     command = [sys.executable, str(ROOT / "recipes" / "ppo_mol.py"), "--curriculum", method, "--scenario", scenario,
                "--seed", str(seed), "--out", str(out), *shlex.split(extra)]
@@ -91,7 +101,8 @@ def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str 
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--preset", choices=sorted(PRESETS))
-    parser.add_argument("--methods", nargs="+", choices=METHODS)
+    parser.add_argument("--methods", nargs="+", type=method_label,
+                        help=f"curricula: {', '.join(METHODS)}, or MOL variants such as nsga2+magnitude")
     parser.add_argument("--scenarios", nargs="+", choices=SCENARIOS)
     parser.add_argument("--seeds", nargs="+", type=int)
     parser.add_argument("--trial-preset", default=None, help="the recipe preset of every trial (e.g. smoke, quick)")

@@ -36,8 +36,17 @@ from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import CSVLogger
 from tqdm import tqdm
 
-from mol_torchrl.curriculum import CURRICULA, CommandSpace, Curriculum, Schedule, fast_non_dominated_sort
+from mol_torchrl.curriculum import (
+    CURRICULA,
+    VARIANTS,
+    CommandSpace,
+    Curriculum,
+    Schedule,
+    fast_non_dominated_sort,
+    parse_curriculum,
+)
 from mol_torchrl.curriculum.collector import CurriculumCollector, Rollout
+from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
@@ -49,7 +58,7 @@ from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 
 @dataclass
 class Config:
-    curriculum: str = "nsga2"  # nsga2 | moead | adr | random
+    curriculum: str = "nsga2"  # nsga2 | moead | adr | random; MOL variants: nsga2+magnitude, moead+immigrants, ...
     scenario: str = "nominal"  # nominal | limited | back | run
     seed: int = 0
     num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
@@ -126,7 +135,8 @@ def parse_config(argv: list[str] | None = None) -> Config:
 def validate(cfg: Config) -> None:
     """Refuse a bad config before any work, naming the value and what was expected."""
     checks = [
-        (cfg.curriculum in CURRICULA, f"--curriculum {cfg.curriculum!r}: expected one of {sorted(CURRICULA)}"),
+        (_curriculum_ok(cfg.curriculum), f"--curriculum {cfg.curriculum!r}: expected one of {sorted(CURRICULA)}, "
+         f"nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}"),
         (cfg.scenario in SCENARIOS, f"--scenario {cfg.scenario!r}: expected one of {sorted(SCENARIOS)}"),
         (cfg.total_simulations > 0, f"--total-simulations {cfg.total_simulations}: expected a positive budget"),
         (cfg.num_envs > 0, f"--num-envs {cfg.num_envs}: expected a positive number"),
@@ -172,6 +182,14 @@ def schedules(cfg: Config) -> dict[str, Schedule]:
     at = [int(float(g)) for g in cfg.schedule_at.split(",")]
     parse = lambda text: [float(v) for v in text.split(",")]  # noqa: E731
     return {name: Schedule(parse(getattr(cfg, name)), at=at) for name in ("crossover", "mutation", "strength")}
+
+
+def _curriculum_ok(label: str) -> bool:
+    try:
+        parse_curriculum(label)
+        return True
+    except ValueError:
+        return False
 
 
 def _rerun_ok(mode: str) -> bool:
@@ -223,8 +241,12 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
 
 
 def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
-    operators = schedules(cfg) if cfg.curriculum in ("nsga2", "moead") else {}
-    return CURRICULA[cfg.curriculum](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **operators)
+    """The curriculum named by ``--curriculum``: the paper's (nsga2, moead, adr, random) or a MOL
+    variant of one of them (``nsga2+magnitude``: see mol_torchrl.curriculum.variants)."""
+    name, variants = parse_curriculum(cfg.curriculum)
+    options = schedules(cfg) if name in ("nsga2", "moead") else {}
+    options.update(variant_options(variants, space))
+    return CURRICULA[name](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **options)
 
 
 class PPOUpdate:

@@ -38,10 +38,40 @@ def test_smoke_writes_every_output(tmp_path):
     assert config["preset"] == "smoke" and config["control_period"] == 0.02
 
 
-@pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random"])
+@pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random", "nsga2+magnitude+immigrants",
+                                        "moead+progress"])
 def test_smoke_every_curriculum(tmp_path, curriculum):
     metrics = smoke(tmp_path, "--curriculum", curriculum)
     assert metrics["simulations"] >= 48
+
+
+def test_evaluation_during_training_is_logged_and_changes_nothing_else(tmp_path):
+    """Every generation (smoke: --eval-every 1) a grid evaluation point in metrics.json, the CSV
+    logs and the PNG; the training itself is the same as without evaluations."""
+    with_eval = smoke(tmp_path / "eval", "--seed", "2")
+    without = smoke(tmp_path / "none", "--seed", "2", "--eval-every", "0")
+    assert with_eval["mean_reward_curve"] == without["mean_reward_curve"]
+    assert with_eval["grid_mean_distance"] == without["grid_mean_distance"]
+    points = with_eval["eval_curve"]
+    assert [p["generation"] for p in points] == [0, 1, 2] and [p["simulations"] for p in points] == [16, 32, 48]
+    assert all(0 < p["grid_distance"] < 3 and 0 <= p["grid_falls"] <= 125 for p in points)
+    assert without["eval_curve"] == []
+    logged = (tmp_path / "eval" / "logs" / "scalars" / "eval" / "grid_distance.csv").read_text().splitlines()
+    assert len(logged) == 3 and float(logged[-1].split(",")[-1]) == pytest.approx(points[-1]["grid_distance"])
+    assert (tmp_path / "eval" / "eval_curve.png").is_file()
+    # the curriculum's diagnostics, one row per generation
+    rows = with_eval["curriculum_curve"]
+    assert len(rows) == 3 and 0 < rows[0]["curriculum/grid_coverage"] <= 1
+    assert rows[0]["curriculum/cxy_q10"] <= rows[0]["curriculum/cxy_q50"] <= rows[0]["curriculum/cxy_q90"]
+    assert (tmp_path / "eval" / "logs" / "scalars" / "curriculum" / "survivor_age_mean.csv").is_file()
+
+
+def test_the_final_policy_is_checkpointed(tmp_path):
+    """A budget that ends mid-generation: the last checkpoint is of the last rollout, the policy
+    the final evaluation saw (7 rollouts of 8 envs, generations of 2)."""
+    smoke(tmp_path, "--total-simulations", "56")
+    steps = sorted(int(p.name.split("-")[-1]) for p in (tmp_path / "checkpoints").iterdir())
+    assert steps[-1] == 7 and 6 in steps
 
 
 @pytest.mark.parametrize("scenario", ["limited", "back", "run"])

@@ -20,6 +20,7 @@ from mol_torchrl.curriculum.operators import (
 )
 from mol_torchrl.curriculum.pareto import crowding_distance, dominates, fast_non_dominated_sort, rank_and_crowding
 from mol_torchrl.curriculum.uniform import RandomCurriculum
+from mol_torchrl.curriculum.variants import VARIANTS, LearningProgress, MagnitudeFitness, parse_curriculum
 
 CURRICULA = {
     "nsga2": NSGA2Curriculum,
@@ -32,6 +33,9 @@ __all__ = [
     "ADRCurriculum",
     "CURRICULA",
     "CommandArchive",
+    "LearningProgress",
+    "MagnitudeFitness",
+    "VARIANTS",
     "CommandSpace",
     "Curriculum",
     "MOEADCurriculum",
@@ -49,6 +53,7 @@ __all__ = [
     "fast_non_dominated_sort",
     "gaussian_mutation",
     "make_offspring",
+    "parse_curriculum",
     "partitions_for",
     "rank_and_crowding",
     "reflect_into",

@@ -40,6 +40,9 @@ class Curriculum(abc.ABC):
         num_objectives: objectives per command (d + 1 for the objective space of Algorithm 1).
         seed: seed of the curriculum's own CPU ``torch.Generator``.
         device: where the population's tensors live.
+        fitness: a named variant's objectives (see :mod:`~mol_torchrl.curriculum.variants`): called
+            on the told population (command, velocity, positive, Algorithm 1's objectives), its
+            result replaces the objectives the algorithm selects on. None: the paper's.
     """
 
     def __init__(
@@ -50,6 +53,7 @@ class Curriculum(abc.ABC):
         num_objectives: int = 4,
         seed: int | None = None,
         device: torch.device | str = "cpu",
+        fitness=None,
     ):
         check_population_size(population_size)
         if num_objectives < 1:
@@ -62,6 +66,7 @@ class Curriculum(abc.ABC):
         self.generator.manual_seed(seed if seed is not None else int(torch.randint(2**62, ()).item()))
         self.generation = 0
         self._asked: TensorDict | None = None
+        self.fitness = fitness  # a named variant's re-scoring of the told objectives (curriculum.variants)
 
     # ---------------------------------------------------------------- the interface
     def ask(self) -> TensorDict:
@@ -94,6 +99,9 @@ class Curriculum(abc.ABC):
             if key not in told.keys():
                 told.set(key, population.get(key).to(self.device))
         told.set("objectives", objectives)
+        if self.fitness is not None:  # a variant: its own objectives from what was measured
+            told.set("paper_objectives", objectives)
+            told.set("objectives", check_objectives(self.fitness(told).to(self.device).float()))
         self._tell(told)
         self._asked = None
         self.generation += 1
@@ -126,6 +134,7 @@ class Curriculum(abc.ABC):
             "generation": self.generation,
             "generator": self.generator.get_state(),
             "asked": None if self._asked is None else self._asked.cpu().to_dict(),
+            **({"fitness": self.fitness.state_dict()} if self.fitness is not None else {}),
             **self._state(),
         }
 
@@ -134,6 +143,8 @@ class Curriculum(abc.ABC):
         self.generator.set_state(state["generator"])
         asked = state["asked"]
         self._asked = None if asked is None else TensorDict(asked, batch_size=[len(asked["command"])]).to(self.device)
+        if self.fitness is not None:
+            self.fitness.load_state_dict(state["fitness"])
         self._load_state(state)
 
     def __repr__(self) -> str:

@@ -23,7 +23,14 @@ from tensordict import TensorDict
 
 from mol_torchrl.curriculum.base import Curriculum, check_population_size, td_or_none, to_state
 from mol_torchrl.curriculum.command_space import CommandSpace
-from mol_torchrl.curriculum.operators import PAPER_CROSSOVER, PAPER_MUTATION, PAPER_STRENGTH, Schedule, make_offspring
+from mol_torchrl.curriculum.operators import (
+    PAPER_CROSSOVER,
+    PAPER_MUTATION,
+    PAPER_STRENGTH,
+    Schedule,
+    make_offspring,
+    with_immigrants,
+)
 
 
 def das_dennis(partitions: int, num_objectives: int) -> torch.Tensor:
@@ -80,6 +87,7 @@ class MOEADCurriculum(Curriculum):
         neighbors: neighbourhood size T.
         prob_neighbor_mating: probability of mating within the neighbourhood.
         crossover, mutation, strength: schedules, as for NSGA-II.
+        fitness, immigrants: named variants, as for NSGA-II.
     """
 
     def __init__(
@@ -96,11 +104,17 @@ class MOEADCurriculum(Curriculum):
         strength: Schedule = PAPER_STRENGTH,
         seed: int | None = None,
         device: torch.device | str = "cpu",
+        fitness=None,
+        immigrants: float = 0.0,
     ):
         check_population_size(population_size)  # before the base class: it picks the partitions
         self.partitions = partitions or partitions_for(population_size, num_objectives)
         weights = das_dennis(self.partitions, num_objectives)
-        super().__init__(space, weights.shape[0], num_objectives=num_objectives, seed=seed, device=device)
+        super().__init__(space, weights.shape[0], num_objectives=num_objectives, seed=seed, device=device,
+                         fitness=fitness)
+        if not 0.0 <= immigrants <= 1.0:
+            raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
+        self.immigrants = immigrants
         if not 1 <= neighbors:
             raise ValueError(f"neighbors={neighbors}: expected at least 1.")
         self.weights = weights.float().to(self.device)
@@ -127,7 +141,8 @@ class MOEADCurriculum(Curriculum):
             command[parents[:, 0]], command[parents[:, 1]], self.space, self.generator,
             crossover=self.crossover(g), mutation=self.mutation(g), strength=self.strength(g),
         )
-        return children[:n]  # the first child of each subproblem's pair
+        children = children[:n]  # the first child of each subproblem's pair
+        return with_immigrants(children, self.immigrants, self.space, self.generator)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

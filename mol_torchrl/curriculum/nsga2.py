@@ -29,6 +29,7 @@ from mol_torchrl.curriculum.operators import (
     Schedule,
     binary_tournament,
     make_offspring,
+    with_immigrants,
 )
 from mol_torchrl.curriculum.pareto import rank_and_crowding
 
@@ -41,6 +42,8 @@ class NSGA2Curriculum(Curriculum):
         crossover, mutation, strength: schedules of the crossover probability, per-gene mutation
             probability and mutation strength (relative to the space's half range).
         backend: Pareto ranking backend (see :func:`~mol_torchrl.curriculum.fast_non_dominated_sort`).
+        fitness, immigrants: named variants (see :mod:`~mol_torchrl.curriculum.variants`); the
+            defaults are the paper's method.
     """
 
     def __init__(
@@ -55,8 +58,14 @@ class NSGA2Curriculum(Curriculum):
         backend: str = "auto",
         seed: int | None = None,
         device: torch.device | str = "cpu",
+        fitness=None,
+        immigrants: float = 0.0,
     ):
-        super().__init__(space, population_size, num_objectives=num_objectives, seed=seed, device=device)
+        super().__init__(space, population_size, num_objectives=num_objectives, seed=seed, device=device,
+                         fitness=fitness)
+        if not 0.0 <= immigrants <= 1.0:
+            raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
+        self.immigrants = immigrants
         self.crossover, self.mutation, self.strength = crossover, mutation, strength
         self.backend = backend
         self.parents: TensorDict | None = None
@@ -78,7 +87,7 @@ class NSGA2Curriculum(Curriculum):
             mutation=self.mutation(g),
             strength=self.strength(g),
         )
-        return children[:n]
+        return with_immigrants(children[:n], self.immigrants, self.space, self.generator)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

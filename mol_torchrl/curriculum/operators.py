@@ -113,3 +113,13 @@ def make_offspring(
     children = torch.cat((c1, c2))
     children = gaussian_mutation(children, mutation, strength, space.half_range, generator)
     return reflect_into(children, space)
+
+
+def with_immigrants(children: torch.Tensor, share: float, space: CommandSpace, generator: torch.Generator):
+    """Replace the last ``round(share * n)`` of ``children`` [n, d] by uniform draws over ``space``
+    (random immigrants; the children come in random order already). ``share`` 0 draws nothing."""
+    k = round(share * children.shape[0])
+    if k == 0:
+        return children
+    immigrants = space.sample(k, generator=generator).to(children.device, children.dtype)
+    return torch.cat((children[: children.shape[0] - k], immigrants))

@@ -1,0 +1,133 @@
+"""Named variants of the paper's MOL curricula: one idea each, off unless asked for by name.
+
+``NSGA2Curriculum`` and ``MOEADCurriculum`` without a variant are the paper's method exactly
+(Algorithm 1's fitness, offspring from the parents alone): the reproduction. What the comparison
+showed (benchmarks/README.md, ``compare_quick``) is why these exist: the paper's populations drift
+to commands the current policy already tracks, never hold the fast corners of the command space,
+and their policies fall there. Algorithm 1 projects the achieved velocity onto the unit sphere,
+keeping only its direction, and weighs each objective by the positive reward, so nothing rewards a
+population for asking for faster or harder commands. Each variant below changes one thing:
+
+- ``magnitude`` (fitness): Algorithm 1's objectives times the achieved speed, ``|p| / sqrt(d)``
+  with ``p`` the achieved velocity normalised to [-1, 1] by the command bounds but not projected:
+  along each vertex's direction a faster tracked command now dominates a slower one, so survival
+  pushes the population out to the edge of what the robot can do. The idea of keeping a
+  behaviour's magnitude, not just its direction, in the objective space is the issue's first
+  candidate; it is what quality-diversity methods do with a behaviour descriptor (MAP-Elites,
+  Mouret & Clune 2015).
+- ``progress`` (fitness): the positive reward replaced by absolute learning progress, ``|r(c) -
+  r(c')|`` with ``c'`` the nearest command told in an earlier generation: ALP-GMM's measure
+  (Portelas et al. 2019, "Teacher algorithms for curriculum learning of Deep RL in continuously
+  parameterized environments"), so the population goes where the policy is changing, mastered or
+  not.
+- ``immigrants`` (offspring): a quarter of each generation's commands drawn uniformly over the
+  command space instead of bred from parents: random immigrants (Grefenstette 1992, "Genetic
+  algorithms for changing environments"), the classic remedy when fitness drifts under the
+  population, as it does here while the policy learns.
+
+Variants compose by name: ``nsga2+magnitude+immigrants`` (see :func:`parse_curriculum`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import torch
+from tensordict import TensorDict
+
+from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+
+IMMIGRANT_SHARE = 0.25  # of each generation's commands, for the "immigrants" variant
+
+
+class MagnitudeFitness:
+    """Algorithm 1's objectives times the achieved speed ``|normalize(v)| / sqrt(d)`` (in [0, 1])."""
+
+    name = "magnitude"
+
+    def __init__(self, space: CommandSpace):
+        self.objective_space = ObjectiveSpace(space.dim, space)
+
+    def __call__(self, told: TensorDict) -> torch.Tensor:
+        velocity = told["velocity"]
+        speed = self.objective_space.space.normalize(velocity.double()).norm(dim=-1) / math.sqrt(velocity.shape[-1])
+        objectives = self.objective_space.fitness(velocity, told["positive"])
+        return objectives * speed.clamp(max=1.0).unsqueeze(-1).to(objectives.dtype)
+
+    def state_dict(self) -> dict:
+        return {}
+
+    def load_state_dict(self, state: dict) -> None:
+        """Stateless."""
+
+
+class LearningProgress:
+    """Algorithm 1's closeness to each vertex times absolute learning progress: ``|r(c) - r(c')|``,
+    ``c'`` the nearest (L2, in normalised command space) command told before this generation; in
+    the first generation, with nothing to compare with, the positive reward itself."""
+
+    name = "progress"
+
+    def __init__(self, space: CommandSpace):
+        self.objective_space = ObjectiveSpace(space.dim, space)
+        self.commands: torch.Tensor | None = None  # every command told, normalised
+        self.positive: torch.Tensor | None = None
+
+    def progress(self, command: torch.Tensor, positive: torch.Tensor) -> torch.Tensor:
+        """ALP of each command against the archive (the positive reward where the archive is empty)."""
+        if self.commands is None:
+            return positive.float()
+        here = self.objective_space.space.normalize(command.double()).float()
+        nearest = torch.cdist(here, self.commands.to(here.device)).argmin(dim=1)
+        return (positive.float() - self.positive.to(positive.device)[nearest]).abs()
+
+    def __call__(self, told: TensorDict) -> torch.Tensor:
+        positive = told["positive"].reshape(-1)
+        alp = self.progress(told["command"], positive)
+        normalised = self.objective_space.space.normalize(told["command"].double()).float().cpu()
+        self.commands = normalised if self.commands is None else torch.cat((self.commands, normalised))
+        self.positive = positive.float().cpu() if self.positive is None else torch.cat(
+            (self.positive, positive.float().cpu()))
+        return self.objective_space.fitness(told["velocity"], alp)
+
+    def state_dict(self) -> dict:
+        return {"commands": self.commands, "positive": self.positive}
+
+    def load_state_dict(self, state: dict) -> None:
+        self.commands, self.positive = state["commands"], state["positive"]
+
+
+FITNESS = {"magnitude": MagnitudeFitness, "progress": LearningProgress}
+OFFSPRING = {"immigrants": IMMIGRANT_SHARE}
+VARIANTS = (*FITNESS, *OFFSPRING)
+
+
+def parse_curriculum(label: str) -> tuple[str, list[str]]:
+    """``"nsga2+magnitude+immigrants"`` -> ``("nsga2", ["magnitude", "immigrants"])``, checked."""
+    from mol_torchrl.curriculum import CURRICULA  # the registry imports this module
+
+    name, *variants = label.split("+")
+    if name not in CURRICULA:
+        raise ValueError(f"curriculum {label!r}: {name!r} is not one of {sorted(CURRICULA)}.")
+    for variant in variants:
+        if variant not in VARIANTS:
+            raise ValueError(f"curriculum {label!r}: unknown variant {variant!r}; expected one of {list(VARIANTS)}.")
+    if variants and name not in ("nsga2", "moead"):
+        raise ValueError(f"curriculum {label!r}: variants apply to the MOL curricula (nsga2, moead) only.")
+    if sum(v in FITNESS for v in variants) > 1:
+        raise ValueError(f"curriculum {label!r}: at most one fitness variant of {list(FITNESS)}.")
+    if len(set(variants)) != len(variants):
+        raise ValueError(f"curriculum {label!r}: a variant is named twice.")
+    return name, variants
+
+
+def variant_options(variants: list[str], space: CommandSpace) -> dict:
+    """The curriculum keyword arguments that switch ``variants`` on."""
+    options = {}
+    for variant in variants:
+        if variant in FITNESS:
+            options["fitness"] = FITNESS[variant](space)
+        else:
+            options["immigrants"] = OFFSPRING[variant]
+    return options

@@ -1,0 +1,108 @@
+"""The named MOL variants: parsing, each one's effect against a hand computation, and that without
+them NSGA-II and MOEA/D are the paper's method, draw for draw."""
+
+import math
+
+import pytest
+import torch
+from tensordict import TensorDict
+
+from mol_torchrl.curriculum import (
+    CommandSpace,
+    LearningProgress,
+    MagnitudeFitness,
+    MOEADCurriculum,
+    NSGA2Curriculum,
+    ObjectiveSpace,
+    parse_curriculum,
+)
+from mol_torchrl.curriculum.variants import IMMIGRANT_SHARE, variant_options
+
+SPACE = CommandSpace()
+
+
+def told(commands, velocity, positive):
+    n = len(commands)
+    return TensorDict(command=torch.tensor(commands), velocity=torch.tensor(velocity),
+                      positive=torch.tensor(positive), batch_size=[n])
+
+
+def test_labels_parse_and_bad_ones_are_refused():
+    assert parse_curriculum("nsga2") == ("nsga2", [])
+    assert parse_curriculum("moead+magnitude+immigrants") == ("moead", ["magnitude", "immigrants"])
+    for label, message in [("cmaes+magnitude", "'cmaes' is not one of"), ("nsga2+faster", "unknown variant 'faster'"),
+                           ("random+magnitude", "MOL curricula"), ("nsga2+magnitude+progress", "at most one fitness"),
+                           ("nsga2+immigrants+immigrants", "named twice")]:
+        with pytest.raises(ValueError, match=message):
+            parse_curriculum(label)
+
+
+def test_magnitude_keeps_the_speed_algorithm_1_projects_away():
+    """Same direction, twice the speed: Algorithm 1 scores both alike, the variant twice as high."""
+    objective_space = ObjectiveSpace(3, SPACE)
+    direction = objective_space.vertices[0].float()  # on vertex 0: closeness 1 there
+    slow, fast = 0.3 * direction, 0.6 * direction
+    population = told([[0.0, 0.0, 0.0]] * 2, torch.stack((slow, fast)).tolist(), [1.5, 1.5])
+    paper = objective_space.fitness(population["velocity"], population["positive"])
+    assert torch.allclose(paper[0], paper[1])  # the projection forgets the speed
+    variant = MagnitudeFitness(SPACE)(population)
+    assert variant[0, 0] == pytest.approx(1.5 * 0.3 / math.sqrt(3), rel=1e-5)
+    assert variant[1, 0] == pytest.approx(2 * float(variant[0, 0]), rel=1e-5)
+
+
+def test_learning_progress_is_the_change_since_the_nearest_earlier_command():
+    fitness = LearningProgress(SPACE)
+    v = [[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]]
+    first = fitness(told([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0]], v, [0.4, 1.2]))
+    closeness = ObjectiveSpace(3, SPACE).fitness(torch.tensor(v), torch.ones(2))
+    assert torch.allclose(first, closeness * torch.tensor([[0.4], [1.2]]))  # nothing earlier: the reward
+    # next generation: near the first command, improved by 0.5; near the second, worse by 0.1
+    second = fitness(told([[0.45, 0.05, 0.0], [0.0, 0.6, 0.1]], v, [0.9, 1.1]))
+    assert torch.allclose(second, closeness * torch.tensor([[0.5], [0.1]]), atol=1e-6)
+    restored = LearningProgress(SPACE)
+    restored.load_state_dict(fitness.state_dict())
+    probe = told([[0.5, 0.0, 0.0]], [[0.5, 0.0, 0.0]], [1.0])
+    assert torch.equal(restored.progress(probe["command"], probe["positive"]),
+                       fitness.progress(probe["command"], probe["positive"]))
+
+
+@pytest.mark.parametrize("cls", [NSGA2Curriculum, MOEADCurriculum])
+def test_without_variants_the_paper_method_draw_for_draw(cls):
+    """immigrants=0 and no fitness draw nothing extra: same populations as the plain class."""
+    g = torch.Generator().manual_seed(1)
+    plain, explicit = cls(SPACE, 20, seed=3), cls(SPACE, 20, seed=3, fitness=None, immigrants=0.0)
+    for _ in range(4):
+        a, b = plain.ask(), explicit.ask()
+        assert torch.equal(a["command"], b["command"])
+        objectives = torch.rand(a.shape[0], 4, generator=g)
+        plain.tell(a.set("objectives", objectives))
+        explicit.tell(b.set("objectives", objectives.clone()))
+
+
+def test_immigrants_replace_a_quarter_of_the_offspring_with_uniform_draws():
+    n = 40
+    plain, variant = NSGA2Curriculum(SPACE, n, seed=5), NSGA2Curriculum(SPACE, n, seed=5, immigrants=IMMIGRANT_SHARE)
+    for curriculum in (plain, variant):
+        first = curriculum.ask()
+        curriculum.tell(first.set("objectives", torch.rand(n, 4, generator=torch.Generator().manual_seed(9))))
+    bred, mixed = plain.ask()["command"], variant.ask()["command"]
+    k = round(IMMIGRANT_SHARE * n)
+    assert torch.equal(bred[: n - k], mixed[: n - k])  # the same offspring, then k immigrants
+    assert not torch.equal(bred[n - k :], mixed[n - k :])
+
+
+def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():
+    curriculum = NSGA2Curriculum(SPACE, 8, seed=0, **variant_options(["magnitude"], SPACE))
+    population = curriculum.ask()
+    velocity = torch.rand(8, 3, generator=torch.Generator().manual_seed(2)) - 0.5
+    positive = torch.full((8,), 1.2)
+    paper = ObjectiveSpace(3, SPACE).fitness(velocity, positive)
+    population.update({"velocity": velocity, "positive": positive, "objectives": paper})
+    expected = MagnitudeFitness(SPACE)(population)
+    assert not torch.allclose(expected, paper)
+    curriculum.tell(population)
+    kept = curriculum.parents  # all 8 survive the first generation, in survival order
+    row = {tuple(c.tolist()): i for i, c in enumerate(population["command"])}
+    order = torch.tensor([row[tuple(c.tolist())] for c in kept["command"]])
+    assert torch.allclose(kept["objectives"], expected[order])
+    assert "fitness" in curriculum.state_dict()
