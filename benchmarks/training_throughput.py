@@ -167,9 +167,12 @@ def isolate() -> str:
     mb = TensorDict(observation=torch.randn(b, OBSERVATION_DIM), command=torch.rand(b, 3),
                     action=torch.rand(b, 12) * 2 - 1, action_log_prob=torch.randn(b), advantage=torch.randn(b, 1),
                     value_target=torch.randn(b, 1), state_value=torch.randn(b, 1), batch_size=[b])
+    terms = loss(mb)
+    (terms["loss_objective"] + terms["loss_critic"]).backward()  # gradients for the optimizers to apply
     for fused in (False, True):
         optim = torch.optim.Adam(loss.parameters(), lr=1e-4, fused=fused)
-        rows.append((f"Adam step, {'fused' if fused else 'default (for-loop)'}", timed(optim.step)))
+        rows.append((f"Adam step over the 13 parameters, {'fused' if fused else 'default (foreach off on CPU)'}",
+                     timed(optim.step)))
 
     def step(grad_step):
         optim.zero_grad()

@@ -419,6 +419,10 @@ def final_metrics(run: Run, start: float, timer: dict) -> dict:
         "population_mean_distance": float(pop_eval["distance"].mean()),
         "quadrant_density": float(quadrant_density(population["command"], space)),
         "grid_falls": int(grid["fell"].sum()),
+        # per command of the grid (command_grid order) and of the final population: where the error is
+        "grid_distance_per_command": [round(float(d), 4) for d in grid["distance"]],
+        "grid_fell_per_command": [bool(f) for f in grid["fell"]],
+        "population_commands": [[round(float(v), 4) for v in c] for c in population["command"]],
         "mean_reward_curve": rewards,
         "eval_curve": run.progress.evals,
         "curriculum_curve": [{k: v for k, v in row.items() if k.startswith("curriculum/") or k == "simulations"}
