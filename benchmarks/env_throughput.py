@@ -40,8 +40,9 @@ import torch
 from mujoco.batch import Batch
 from torchrl.envs import GymEnv, ParallelEnv, SerialEnv, TransformedEnv
 
-from mol_torchrl.envs import ENV_ID, QuadrupedEnv
-from mol_torchrl.transforms import UniformCommands, VelocityCommand
+from mol_torchrl import ENV_ID
+from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.task import UniformCommands, VelocityCommand
 
 try:
     from benchmarks.report import write_section

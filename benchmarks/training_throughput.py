@@ -38,8 +38,8 @@ sys.path.insert(0, str(ROOT))
 
 import ppo_mol  # noqa: E402
 
+from mol_torchrl.collectors.curriculum_collector import CurriculumCollector  # noqa: E402
 from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum  # noqa: E402
-from mol_torchrl.curriculum.collector import CurriculumCollector  # noqa: E402
 from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv  # noqa: E402
 from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss  # noqa: E402
 

@@ -8,3 +8,9 @@ if "DISPLAY" not in os.environ:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 __version__ = "0.1.0"
+
+from mol_torchrl.registration import ENV_ID, register_envs  # noqa: E402
+
+register_envs()
+
+__all__ = ["ENV_ID", "__version__", "register_envs"]

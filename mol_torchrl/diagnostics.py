@@ -12,6 +12,15 @@ curriculum train where it is evaluated?" with figures:
 - survivors' age: generations since a surviving command was simulated (NSGA-II keeps parents'
   fitness; 0 for curricula that simulate their whole population every generation);
 - falls per magnitude bin: episodes ended by a fall in the rollout, by the command's |c| bin.
+
+Examples:
+    >>> import torch
+    >>> from mol_torchrl.diagnostics import falls_by_magnitude, grid_coverage
+    >>> from mol_torchrl.metrics import command_grid
+    >>> round(grid_coverage(torch.zeros(5, 3), command_grid()), 4)  # only the centre cell: 1 of 125
+    0.008
+    >>> falls_by_magnitude(torch.tensor([[0.1, 0, 0], [1.2, 0, 0]]), torch.tensor([2, 1]))
+    {'0-0.5': 2, '0.5-1': 0, '1-1.5': 1, '1.5+': 0}
 """
 
 from __future__ import annotations

@@ -1,15 +1,25 @@
 """The paper's metrics: mean distance (eq. 3), quadrant mean density (eq. 4), and evaluation of a
-deterministic policy on a set of commands."""
+deterministic policy on a set of commands.
+
+Examples:
+    >>> import torch
+    >>> from mol_torchrl.metrics import command_grid, mean_distance, quadrant_density
+    >>> grid = command_grid()
+    >>> round(float(mean_distance(grid, torch.zeros_like(grid))), 3)  # standing still on the 125-grid
+    1.18
+    >>> float(quadrant_density(torch.full((40, 3), 0.3)))             # every command in one octant
+    0.125
+"""
 
 from __future__ import annotations
 
 import torch
 from tensordict import TensorDict
-from torchrl.envs import EnvBase, ExplorationType, TransformedEnv, set_exploration_type
+from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 
-from mol_torchrl.curriculum.command_space import CommandSpace
-from mol_torchrl.transforms.tracking_reward import positive_reward
-from mol_torchrl.transforms.velocity_command import VelocityCommand
+from mol_torchrl.task.command_space import CommandSpace
+from mol_torchrl.task.tracking_reward import positive_reward
+from mol_torchrl.task.velocity_command import velocity_command_of
 
 
 def mean_distance(expected: torch.Tensor, achieved: torch.Tensor) -> torch.Tensor:
@@ -37,15 +47,6 @@ def command_grid(space: CommandSpace | None = None, points_per_dim: int = 5) -> 
     return (space or CommandSpace()).grid(points_per_dim)
 
 
-def _velocity_command(env: EnvBase) -> VelocityCommand:
-    if isinstance(env, TransformedEnv):
-        transforms = env.transform if hasattr(env.transform, "__iter__") else [env.transform]
-        for t in transforms:
-            if isinstance(t, VelocityCommand):
-                return t
-    raise ValueError("evaluate needs a TransformedEnv holding a VelocityCommand transform.")
-
-
 @torch.no_grad()
 def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int | None = None) -> TensorDict:
     """Run the deterministic ``policy`` for one episode per command, ``env.batch_size`` at a time.
@@ -58,36 +59,33 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
     ``positive`` (mean positive reward per step), ``fell``, and ``mean_distance`` is the mean of
     ``distance`` (eq. 3).
     """
-    transform = _velocity_command(env)
-    commands = transform.space.validate(torch.as_tensor(commands, dtype=torch.float32))
+    task = velocity_command_of(env)
+    commands = task.space.validate(torch.as_tensor(commands, dtype=torch.float32))
     num_envs = env.batch_size.numel()
     steps = max_steps or env.base_env.episode_steps
-    saved = (transform.commands, transform.resample)
-    transform.resample = "never"  # each env keeps its command, across falls too
     results = []
-    try:
-        for start in range(0, commands.shape[0], num_envs):
-            chunk = commands[start : start + num_envs]
-            padded = torch.cat((chunk, chunk[-1:].expand(num_envs - chunk.shape[0], -1)))
-            transform.set_commands(padded.reshape(*env.batch_size, -1))
-            with set_exploration_type(ExplorationType.DETERMINISTIC):
-                rollout = env.rollout(steps, policy, break_when_any_done=False).reshape(num_envs, steps)
-            nxt = rollout["next"]
-            done = nxt["done"].float()
-            alive = (done.cumsum(1) - done) == 0  # no episode ended before this step
-            k = chunk.shape[0]
-            results.append(
-                TensorDict(
-                    command=chunk,
-                    velocity=((nxt["velocity"] * alive).sum(1) / steps)[:k].cpu(),
-                    positive=((positive_reward(rollout["command"], nxt["velocity"], transform.reward_config) * alive)
-                              .sum(1) / steps)[:k].cpu(),
-                    fell=(nxt["terminated"] & alive).any(1)[:k].cpu(),
-                    batch_size=[k],
-                )
+    for start in range(0, commands.shape[0], num_envs):
+        chunk = commands[start : start + num_envs]
+        padded = torch.cat((chunk, chunk[-1:].expand(num_envs - chunk.shape[0], -1)))
+        # the commands as reset state: each env keeps its own, across falls too
+        td = env.reset(TensorDict(command=padded.reshape(*env.batch_size, -1), batch_size=env.batch_size))
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            rollout = env.rollout(steps, policy, break_when_any_done=False, auto_reset=False, tensordict=td)
+        rollout = rollout.reshape(num_envs, steps)
+        nxt = rollout["next"]
+        done = nxt["done"].float()
+        alive = (done.cumsum(1) - done) == 0  # no episode ended before this step
+        positive = positive_reward(rollout["command"], nxt["velocity"], task.reward_config)
+        k = chunk.shape[0]
+        results.append(
+            TensorDict(
+                command=chunk,
+                velocity=((nxt["velocity"] * alive).sum(1) / steps)[:k].cpu(),
+                positive=((positive * alive).sum(1) / steps)[:k].cpu(),
+                fell=(nxt["terminated"] & alive).any(1)[:k].cpu(),
+                batch_size=[k],
             )
-    finally:
-        transform.commands, transform.resample = saved
+        )
     out = torch.cat(results)
     out["distance"] = (out["velocity"] - out["command"]).norm(dim=-1)
     return out

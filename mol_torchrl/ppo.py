@@ -235,3 +235,73 @@ def make_loss(actor: ProbabilisticActor, critic: KeyModule, *, clip: float = 0.2
         loss_critic_type=critic_loss,
         normalize_advantage=True,
     )
+
+
+class PPOUpdate:
+    """U epochs of clipped PPO over one collected batch: advantages with the critic of each epoch,
+    then every minibatch once, each indexing only the loss's keys (a minibatch's cost is mostly
+    TorchRL's per-key plumbing). With ``compile``, a minibatch's forward and backward pass is one
+    ``torch.compile``d function (TorchRL's own PPO recipes compile their update too; here 4.5
+    against 6.9 ms a minibatch, benchmarks/README.md ``training_throughput_isolated``).
+
+    Args:
+        loss_module: a :func:`make_loss` loss; its parameters are what ``optim`` steps.
+        advantage: a :func:`make_advantage` estimator.
+        optim: the optimizer.
+
+    Keyword Args:
+        epochs: U, passes over each batch.
+        minibatches: per epoch.
+        max_grad_norm: gradient clipping.
+        compile: ``torch.compile`` the minibatch step.
+        threads: torch threads while updating (the simulator's are idle then); 0 keeps torch's.
+
+    Examples:
+        >>> import torch
+        >>> from torchrl.data import Bounded
+        >>> from mol_torchrl.ppo import PPOUpdate, make_actor_critic, make_advantage, make_loss
+        >>> actor, critic, norm = make_actor_critic(Bounded(-1.0, 1.0, shape=(4, 12)), 45)
+        >>> loss = make_loss(actor, critic)
+        >>> update = PPOUpdate(loss, make_advantage("gae", critic), torch.optim.Adam(loss.parameters()),
+        ...                    epochs=1, minibatches=2)
+        >>> sorted(update.loss_names)
+        ['loss_critic', 'loss_objective']
+    """
+
+    def __init__(self, loss_module: ClipPPOLoss, advantage, optim: torch.optim.Optimizer, *, epochs: int = 2,
+                 minibatches: int = 64, max_grad_norm: float = 1.0, compile: bool = False, threads: int = 0):
+        self.loss_module, self.advantage, self.optim = loss_module, advantage, optim
+        self.epochs, self.minibatches, self.max_grad_norm, self.threads = epochs, minibatches, max_grad_norm, threads
+        # what the loss reads once advantages are in
+        self.keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
+        self.keys += ["advantage", "value_target", "state_value"]
+        self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if loss_module.entropy_bonus else [])
+        self.grad_step = torch.compile(self._grad_step) if compile else self._grad_step
+
+    def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
+        terms = self.loss_module(minibatch)
+        losses = torch.stack([terms[name] for name in self.loss_names])
+        losses.sum().backward()
+        return losses.detach()
+
+    def __call__(self, batch: TensorDictBase) -> dict[str, float]:
+        """The epochs over ``batch``; the minibatches' mean losses."""
+        losses, threads = [], torch.get_num_threads()
+        if self.threads:
+            torch.set_num_threads(self.threads)
+        try:
+            for _ in range(self.epochs):
+                self._epoch(batch, losses)
+        finally:
+            torch.set_num_threads(threads)
+        return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
+
+    def _epoch(self, batch: TensorDictBase, losses: list) -> None:
+        with torch.no_grad():
+            self.advantage(batch)  # with the critic of this epoch
+        flat = batch.select(*self.keys, strict=False).reshape(-1)
+        for idx in torch.randperm(flat.shape[0]).chunk(self.minibatches):
+            self.optim.zero_grad()
+            losses.append(self.grad_step(flat[idx]))
+            torch.nn.utils.clip_grad_norm_(self.loss_module.parameters(), self.max_grad_norm)
+            self.optim.step()

@@ -7,6 +7,8 @@ import json
 import subprocess
 from pathlib import Path
 
+from torchrl.checkpoint import CheckpointRotation
+
 
 def run_trial(out: str, command: list[str], retries: int = 2) -> dict:
     """Run ``command`` (a recipe run writing to ``out``) until ``out/metrics.json`` exists,
@@ -17,7 +19,8 @@ def run_trial(out: str, command: list[str], retries: int = 2) -> dict:
     for _ in range(retries + 1):
         if metrics.exists():
             break
-        resume = ["--resume"] if (out / "checkpoints").exists() else []
+        # resume from the last complete checkpoint; a trial killed before its first starts afresh
+        resume = ["--resume"] if CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None else []
         with (out.parent / f"{out.name}.log").open("a") as log:
             subprocess.run([*command, *resume], stdout=log, stderr=subprocess.STDOUT, check=False)
     if not metrics.exists():

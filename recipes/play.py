@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tensordict import TensorDict
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from torchrl.envs import ExplorationType, set_exploration_type
 
@@ -90,10 +91,10 @@ def main(argv=None) -> None:
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(path, components=["policy"])
 
-    env.transform[0].set_commands(commands)
     steps = args.steps or cfg.episode_steps
+    start = env.reset(TensorDict(command=commands, batch_size=[len(commands)]))  # the commands, as reset state
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
-        rollout = env.rollout(steps, actor, break_when_any_done=False)
+        rollout = env.rollout(steps, actor, break_when_any_done=False, auto_reset=False, tensordict=start)
     qpos = env.transform[-1].take()
     achieved = rollout["next", "velocity"].mean(1)
     for c, v in zip(commands.tolist(), achieved.tolist()):

@@ -3,7 +3,8 @@
     python recipes/ppo_mol.py                                  # the paper's method and settings*
     python recipes/ppo_mol.py --preset quick --curriculum random --scenario limited
     python recipes/ppo_mol.py --preset smoke --out runs/smoke  # about a minute
-    python recipes/ppo_mol.py --out runs/x --resume            # continue a killed run
+    python recipes/ppo_mol.py --out runs/x --resume            # continue a killed run (its own config)
+    python recipes/ppo_mol.py --out runs/x --resume --total-simulations 60000   # and extend it
 
 *All the paper's settings (45 000 simulations of 400 steps, lr 3e-4 then 1e-4 from 30 000
 simulations, gamma 0.99, clip 0.2, R = 6 rollouts and U = 2 updates per generation, 50 commands)
@@ -19,45 +20,38 @@ become fitness (Algorithm 1) for the curriculum.
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import json
 import math
 import os
-import sys
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from tensordict import TensorDictBase
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
 from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import CSVLogger
 from tqdm import tqdm
 
-from mol_torchrl.curriculum import (
-    CURRICULA,
-    VARIANTS,
-    CommandSpace,
-    Curriculum,
-    Schedule,
-    fast_non_dominated_sort,
-    parse_curriculum,
-)
-from mol_torchrl.curriculum.collector import CurriculumCollector, Rollout
+from mol_torchrl.cli import ConfigCLI, Refusal, refuse
+from mol_torchrl.collectors import CurriculumCollector, Rollout
+from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, fast_non_dominated_sort, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
-from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
+from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve
-from mol_torchrl.ppo import collection_policy, make_actor_critic, make_advantage, make_loss
-from mol_torchrl.transforms import REWARD_TERMS, TrackingRewardConfig, VelocityCommand, batch_reward_terms
+from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
+from mol_torchrl.task import REWARD_TERMS, CommandSpace, TrackingRewardConfig, VelocityCommand, batch_reward_terms
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 
 
 @dataclass
 class Config:
+    """Every setting of a run; ``python recipes/ppo_mol.py --help`` lists them as flags."""
+
     curriculum: str = "nsga2"  # nsga2 | moead | adr | random; MOL variants: nsga2+magnitude, moead+immigrants, ...
     scenario: str = "nominal"  # nominal | limited | back | run
     seed: int = 0
@@ -107,97 +101,111 @@ PRESETS = {
 }
 
 
-def parse_config(argv: list[str] | None = None) -> Config:
-    """The config from the command line: defaults, then the preset, then explicit flags."""
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    for field in dataclasses.fields(Config):
-        flag = "--" + field.name.replace("_", "-")
-        if field.type == "bool":
-            parser.add_argument(flag, action=argparse.BooleanOptionalAction, default=None)
-        else:
-            kind = {"int": int, "float": float}.get(field.type, str)
-            parser.add_argument(flag, type=kind, default=None)
-    args = vars(parser.parse_args(argv))
-    values = {}
-    if args["preset"] is not None:
-        if args["preset"] not in PRESETS:
-            parser.error(f"--preset {args['preset']!r}: expected one of {sorted(PRESETS)}.")
-        values.update(PRESETS[args["preset"]])
-    values.update({k: v for k, v in args.items() if v is not None})
-    cfg = Config(**values)
+# fields a resumed run may change: its budget (to extend it), the viewer, where it is
+CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out")
+
+
+def _finite(x) -> bool:
+    return isinstance(x, (int, float)) and math.isfinite(x)
+
+
+def _parses(parse, value) -> bool:
     try:
-        validate(cfg)
-    except ValueError as err:
-        parser.error(str(err))
-    return cfg
+        parse(value)
+        return True
+    except ValueError:
+        return False
 
 
 def validate(cfg: Config) -> None:
     """Refuse a bad config before any work, naming the value and what was expected."""
+    positive = lambda x: _finite(x) and x > 0  # noqa: E731
+    unit = lambda x: _finite(x) and 0 < x <= 1  # noqa: E731
     checks = [
-        (_curriculum_ok(cfg.curriculum), f"--curriculum {cfg.curriculum!r}: expected one of {sorted(CURRICULA)}, "
-         f"nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}"),
-        (cfg.scenario in SCENARIOS, f"--scenario {cfg.scenario!r}: expected one of {sorted(SCENARIOS)}"),
-        (cfg.total_simulations > 0, f"--total-simulations {cfg.total_simulations}: expected a positive budget"),
-        (cfg.num_envs > 0, f"--num-envs {cfg.num_envs}: expected a positive number"),
-        (cfg.rollouts_per_generation >= 1, f"--rollouts-per-generation {cfg.rollouts_per_generation}: expected >= 1"),
-        (cfg.updates_per_rollout >= 1, f"--updates-per-rollout {cfg.updates_per_rollout}: expected >= 1"),
-        (cfg.minibatches >= 1, f"--minibatches {cfg.minibatches}: expected >= 1"),
-        (cfg.episode_steps >= 2, f"--episode-steps {cfg.episode_steps}: expected >= 2"),
-        (cfg.eval_every >= 0, f"--eval-every {cfg.eval_every}: expected >= 0 (0: no evaluation during training)"),
-        (cfg.threads >= 0, f"--threads {cfg.threads}: expected >= 0 (0: all cores)"),
-        (cfg.backend in BACKENDS, f"--backend {cfg.backend!r}: expected one of {list(BACKENDS)}"),
-        (cfg.backend == "warp" or not cfg.device.startswith("cuda") or torch.cuda.is_available(),
-         f"--device {cfg.device!r}: torch sees no CUDA device"),
-        (cfg.backend == "cpu" or cfg.device.startswith(("cuda", "cpu")),
-         f"--device {cfg.device!r}: the warp backend runs on cuda or cpu"),
-        (cfg.std in ("learned", "fixed"), f"--std {cfg.std!r}: expected 'learned' or 'fixed'"),
-        (cfg.advantage in ("gae", "nstep"), f"--advantage {cfg.advantage!r}: expected 'gae' or 'nstep'"),
-        (cfg.reward in ("paper", "exp_kernel"), f"--reward {cfg.reward!r}: expected 'paper' or 'exp_kernel'"),
-        (cfg.reward_scale > 0, f"--reward-scale {cfg.reward_scale}: expected > 0"),
-        (cfg.fall_penalty >= 0, f"--fall-penalty {cfg.fall_penalty}: expected >= 0"),
-        (cfg.critic_loss in ("smooth_l1", "l2"), f"--critic-loss {cfg.critic_loss!r}: expected 'smooth_l1' or 'l2'"),
-        (_rerun_ok(cfg.rerun), f"--rerun {cfg.rerun!r}: expected off, spawn, serve or save:PATH"),
-        (not Path(cfg.out).is_file(), f"--out {cfg.out!r} is a file; expected a directory"),
+        ("curriculum", _parses(parse_curriculum, cfg.curriculum),
+         f"one of {sorted(CURRICULA)}, nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}"),
+        ("scenario", cfg.scenario in SCENARIOS, f"one of {sorted(SCENARIOS)}"),
+        ("total_simulations", cfg.total_simulations > 0, "a positive budget"),
+        ("num_envs", cfg.num_envs > 0, "a positive number"),
+        ("rollouts_per_generation", cfg.rollouts_per_generation >= 1, ">= 1"),
+        ("updates_per_rollout", cfg.updates_per_rollout >= 1, ">= 1"),
+        ("minibatches", 1 <= cfg.minibatches <= cfg.num_envs * cfg.episode_steps,
+         f"between 1 and the samples of a rollout ({cfg.num_envs * cfg.episode_steps})"),
+        ("episode_steps", cfg.episode_steps >= 2, ">= 2"),
+        ("control_period", _parses(lambda p: QuadrupedConfig(control_period=p), cfg.control_period),
+         f"a positive multiple of the physics timestep ({QuadrupedConfig.timestep} s)"),
+        ("std", cfg.std in ("learned", "fixed"), "'learned' or 'fixed'"),
+        ("init_std", positive(cfg.init_std), "a finite number > 0"),
+        ("lr", positive(cfg.lr), "a finite number > 0"),
+        ("lr_late", positive(cfg.lr_late), "a finite number > 0"),
+        ("lr_drop_at", cfg.lr_drop_at >= 0, ">= 0 (simulations)"),
+        ("gamma", unit(cfg.gamma), "a discount in (0, 1]"),
+        ("lmbda", unit(cfg.lmbda), "a GAE lambda in (0, 1]"),
+        ("clip", positive(cfg.clip), "a finite number > 0"),
+        ("advantage", cfg.advantage in ("gae", "nstep"), "'gae' or 'nstep'"),
+        ("nstep", cfg.nstep >= 1, ">= 1"),
+        ("entropy_coeff", _finite(cfg.entropy_coeff) and cfg.entropy_coeff >= 0, "a finite number >= 0"),
+        ("reward_scale", positive(cfg.reward_scale), "a finite number > 0"),
+        ("critic_loss", cfg.critic_loss in ("smooth_l1", "l2"), "'smooth_l1' or 'l2'"),
+        ("reward", cfg.reward in ("paper", "exp_kernel"), "'paper' or 'exp_kernel'"),
+        ("fall_penalty", _finite(cfg.fall_penalty) and cfg.fall_penalty >= 0, "a finite number >= 0"),
+        ("max_grad_norm", positive(cfg.max_grad_norm), "a finite number > 0"),
+        ("eval_every", cfg.eval_every >= 0, ">= 0 (0: no evaluation during training)"),
+        ("threads", cfg.threads >= 0, ">= 0 (0: all cores)"),
+        ("backend", cfg.backend in BACKENDS, f"one of {list(BACKENDS)}"),
+        ("device", cfg.backend == "warp" or not cfg.device.startswith("cuda") or torch.cuda.is_available(),
+         "a device torch sees (no CUDA device here)"),
+        ("device", cfg.backend == "cpu" or cfg.device.startswith(("cuda", "cpu")), "cuda or cpu with the warp backend"),
+        ("rerun", _parses(parse_mode, cfg.rerun), "off, spawn, serve or save:PATH"),
+        ("out", not Path(cfg.out).is_file(), "a directory, not a file"),
     ]
-    for name in ("crossover", "mutation", "strength", "schedule_at"):
-        flag, text = "--" + name.replace("_", "-"), getattr(cfg, name)
-        try:
-            values = [float(v) for v in text.split(",")]
-        except ValueError:
-            raise ValueError(f"{flag} {text!r}: expected comma-separated numbers.") from None
-        if len(values) != len(cfg.schedule_at.split(",")):
-            raise ValueError(f"{flag} {text!r}: expected one value per --schedule-at.")
+    for name, ok, expected in checks:
+        if not ok:
+            raise Refusal(f"--{name.replace('_', '-')} {getattr(cfg, name)!r}: expected {expected}.")
     try:
         schedules(cfg)
     except ValueError as err:
-        raise ValueError(f"--schedule-at {cfg.schedule_at!r}: {err}") from None
-    for ok, message in checks:
-        if not ok:
-            raise ValueError(message + ".")
+        raise Refusal(str(err)) from None
 
 
 def schedules(cfg: Config) -> dict[str, Schedule]:
-    """The evolutionary curricula's operator schedules from the config."""
-    at = [int(float(g)) for g in cfg.schedule_at.split(",")]
-    parse = lambda text: [float(v) for v in text.split(",")]  # noqa: E731
-    return {name: Schedule(parse(getattr(cfg, name)), at=at) for name in ("crossover", "mutation", "strength")}
+    """The evolutionary curricula's operator schedules from the config (each value a probability,
+    or a strength >= 0, at each generation of ``schedule_at``)."""
+    def numbers(name: str) -> list[float]:
+        text = getattr(cfg, name)
+        try:
+            values = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise ValueError(f"--{name.replace('_', '-')} {text!r}: expected comma-separated numbers.") from None
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"--{name.replace('_', '-')} {text!r}: expected finite numbers.")
+        return values
+
+    at = numbers("schedule_at")
+    if any(g != int(g) for g in at):
+        raise ValueError(f"--schedule-at {cfg.schedule_at!r}: expected whole generations.")
+    out = {}
+    for name, high in (("crossover", 1.0), ("mutation", 1.0), ("strength", math.inf)):
+        values = numbers(name)
+        if len(values) != len(at):
+            raise ValueError(f"--{name} {getattr(cfg, name)!r}: expected one value per --schedule-at ({len(at)}).")
+        if not all(0 <= v <= high for v in values):
+            raise ValueError(f"--{name} {getattr(cfg, name)!r}: expected values in [0, {high:g}].")
+        try:
+            out[name] = Schedule(values, at=[int(g) for g in at])
+        except ValueError as err:
+            raise ValueError(f"--schedule-at {cfg.schedule_at!r}: {err}") from None
+    return out
 
 
-def _curriculum_ok(label: str) -> bool:
-    try:
-        parse_curriculum(label)
-        return True
-    except ValueError:
-        return False
+CLI = ConfigCLI(Config, presets=PRESETS, validate=validate, changeable_on_resume=CHANGEABLE_ON_RESUME,
+                prog="ppo_mol.py", description=__doc__.split("\n")[0])
 
 
-def _rerun_ok(mode: str) -> bool:
-    try:
-        parse_mode(mode)
-        return True
-    except ValueError:
-        return False
+def parse_config(argv: list[str] | None = None) -> Config:
+    """The config from the command line: defaults, then the preset, then explicit flags; with
+    ``--resume``, the run's own config.json (see mol_torchrl.cli)."""
+    return CLI.parse(argv)
 
 
 class EnvRNG:
@@ -234,7 +242,7 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
                         nthread=cfg.threads or None)
     reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty)
-    env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), resample="never", reward=reward))
+    env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer
     return env
@@ -247,50 +255,6 @@ def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
     options = schedules(cfg) if name in ("nsga2", "moead") else {}
     options.update(variant_options(variants, space))
     return CURRICULA[name](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **options)
-
-
-class PPOUpdate:
-    """U epochs of clipped PPO over one rollout: advantages with the critic of each epoch, then
-    minibatches of the loss's keys only. With ``compile``, each minibatch's forward and backward
-    pass is one ``torch.compile``d function (TorchRL's own PPO recipes compile their update too)."""
-
-    def __init__(self, cfg: Config, loss_module, advantage, optim):
-        self.cfg, self.loss_module, self.advantage, self.optim = cfg, loss_module, advantage, optim
-        # what the loss reads once advantages are in: indexing only these keeps a minibatch cheap
-        self.keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
-        self.keys += ["advantage", "value_target", "state_value"]
-        self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if cfg.entropy_coeff > 0 else [])
-        self.grad_step = torch.compile(self._grad_step) if cfg.compile else self._grad_step
-
-    def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
-        terms = self.loss_module(minibatch)
-        losses = torch.stack([terms[name] for name in self.loss_names])
-        losses.sum().backward()
-        return losses.detach()
-
-    def __call__(self, batch: TensorDictBase) -> dict[str, float]:
-        """U epochs over ``batch``; the minibatches' mean losses."""
-        cfg, losses = self.cfg, []
-        collection_threads = torch.get_num_threads()
-        torch.set_num_threads(cfg.threads or os.cpu_count())  # MuJoCo's pool is idle now: PPO takes the cores
-        try:
-            for _ in range(cfg.updates_per_rollout):
-                self._epoch(batch, losses)
-        finally:
-            torch.set_num_threads(collection_threads)
-        return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
-
-    def _epoch(self, batch: TensorDictBase, losses: list) -> None:
-        """One PPO epoch: advantages with the current critic, then every minibatch once."""
-        cfg, params = self.cfg, self.loss_module.parameters
-        with torch.no_grad():
-            self.advantage(batch)  # with the critic of this update
-        flat = batch.select(*self.keys, strict=False).reshape(-1)
-        for idx in torch.randperm(flat.shape[0]).chunk(cfg.minibatches):
-            self.optim.zero_grad()
-            losses.append(self.grad_step(flat[idx]))
-            torch.nn.utils.clip_grad_norm_(params(), cfg.max_grad_norm)
-            self.optim.step()
 
 
 @dataclass
@@ -340,14 +304,16 @@ def build(cfg: Config) -> Run:
     logger = CSVLogger(exp_name="logs", log_dir=str(out))
     collector = CurriculumCollector(env, policy, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
                                     total_rollouts=rollouts_total)
-    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
-                            collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
-                            progress=progress, logger=logger)
     # the evaluation env: its own reset noise; the deterministic policy draws nothing, so
     # evaluating during training leaves the training run exactly as it is without
     eval_env = make_env(cfg, len(command_grid(space)), seed=20_000 + cfg.seed)
-    return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm,
-               PPOUpdate(cfg, loss_module, advantage, optim), optim, collector, checkpoint,
+    checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
+                            collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
+                            eval_rng=EnvRNG(eval_env.base_env), progress=progress, logger=logger)
+    update = PPOUpdate(loss_module, advantage, optim, epochs=cfg.updates_per_rollout, minibatches=cfg.minibatches,
+                       max_grad_norm=cfg.max_grad_norm, compile=cfg.compile,
+                       threads=cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
+    return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm, update, optim, collector, checkpoint,
                CheckpointRotation(out / "checkpoints", keep_last=2), logger, stream, progress, rollouts_total)
 
 
@@ -355,7 +321,7 @@ def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float
     """The per-rollout log row: reward and its terms, falls, std, losses; at the end of a
     generation, the population's distance and density and the curriculum's diagnostics."""
     batch, nxt = rollout.batch, rollout.batch["next"]
-    terms = batch_reward_terms(batch, run.collector.transform.reward_config)
+    terms = batch_reward_terms(batch, run.collector.task.reward_config)
     row = {
         "rollout": run.progress.rollouts, "generation": rollout.generation, "simulations": simulations,
         "mean_reward": mean_reward,
@@ -371,6 +337,12 @@ def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float
         diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space))
         row.update({f"curriculum/{k}": v for k, v in diagnostics.items()})
     return row
+
+
+def evaluation_due(cfg: Config, rollout: Rollout, finished: bool) -> bool:
+    """After every ``eval_every``-th generation, and at the end."""
+    every = cfg.eval_every
+    return bool(every) and (finished or rollout.last_of_generation and (rollout.generation + 1) % every == 0)
 
 
 def evaluate_grid(run: Run, simulations: int, generation: int) -> dict:
@@ -403,7 +375,7 @@ def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> N
                         env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids)
 
 
-def final_metrics(run: Run, start: float, timer: dict) -> dict:
+def final_metrics(run: Run, timer: Timer) -> dict:
     """The final policy on the grid and on the final population (fresh eval env, the seed every
     earlier run of the recipe used), written with the curves to metrics.json and the PNGs."""
     cfg, out, space = run.cfg, run.out, run.space
@@ -428,8 +400,8 @@ def final_metrics(run: Run, start: float, timer: dict) -> dict:
         "curriculum_curve": [{k: v for k, v in row.items() if k.startswith("curriculum/") or k == "simulations"}
                              for row in history if "population_distance" in row],
         "simulations": run.progress.rollouts * run.curriculum.population_size,
-        "wall_time_s": time.perf_counter() - start,
-        "time_share": {k: v / max(sum(timer.values()), 1e-9) for k, v in timer.items()},
+        "wall_time_s": time.perf_counter() - timer.start,
+        "time_share": timer.shares(),
         "unstable_resets": run.env.base_env.unstable_total,
     }
     (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
@@ -443,29 +415,91 @@ def final_metrics(run: Run, start: float, timer: dict) -> dict:
     return metrics
 
 
+def restore(run: Run) -> None:
+    """Load the newest checkpoint that loads; a corrupt or partial one is skipped with a warning
+    naming it and the one used instead. None loading is a refusal."""
+    saved = list(reversed(run.rotation.checkpoints()))
+    if not saved:
+        refuse("ppo_mol.py", f"--resume: {run.out} holds no checkpoint to resume from; start it without --resume.")
+    for k, path in enumerate(saved):
+        try:
+            run.checkpoint.load(path)  # after the collector, whose first reset drew reset noise
+        except Exception as err:  # noqa: BLE001 (any failure to read: try the previous checkpoint)
+            following = f"; trying {saved[k + 1].name}" if k + 1 < len(saved) else ""
+            warnings.warn(f"checkpoint {path.name} does not load ({type(err).__name__}: {err}){following}.",
+                          stacklevel=2)
+            continue
+        run.collector.resume_from(run.progress.rollouts)
+        truncate_logs(run.out / "logs", last_step=run.progress.rollouts * run.curriculum.population_size)
+        print(f"resumed from {path} at rollout {run.progress.rollouts}/{run.rollouts_total}")
+        return
+    refuse("ppo_mol.py", f"--resume: none of {run.out}'s checkpoints loads ({', '.join(p.name for p in saved)}).")
+
+
+def truncate_logs(log_dir: Path, last_step: int) -> None:
+    """Drop the CSV rows logged after ``last_step`` (by a run killed after its last checkpoint),
+    so that the resumed run logs each step once."""
+    for path in log_dir.rglob("*.csv"):
+        rows = path.read_text().splitlines()
+        kept = [row for row in rows if int(float(row.split(",", 1)[0])) <= last_step]
+        if len(kept) != len(rows):
+            path.write_text("".join(f"{row}\n" for row in kept))
+
+
+def has_checkpoint(out: Path) -> bool:
+    """Whether ``out`` holds a complete checkpoint (a write cut short leaves none: TorchRL publishes
+    a checkpoint by renaming it into place)."""
+    return CheckpointRotation(Path(out) / "checkpoints", keep_last=2).latest() is not None
+
+
+def prepare_out(cfg: Config) -> Path:
+    """The run directory, created, with config.json: after every check, before any training."""
+    out = Path(cfg.out)
+    if not cfg.resume and has_checkpoint(out):
+        refuse("ppo_mol.py", f"{out} already holds a run; pass --resume to continue it or choose another --out.")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+    except OSError as err:
+        refuse("ppo_mol.py", f"--out {cfg.out!r}: cannot write there ({err.strerror or err}).")
+    return out
+
+
+class Timer:
+    """Wall time by phase of the loop."""
+
+    PHASES = ("collect", "curriculum", "ppo", "eval", "checkpoint", "viewer")
+
+    def __init__(self):
+        self.seconds = dict.fromkeys(self.PHASES, 0.0)
+        self.start = self.last = time.perf_counter()
+
+    def lap(self, phase: str) -> None:
+        now = time.perf_counter()
+        self.seconds[phase] += now - self.last
+        self.last = now
+
+    def shares(self) -> dict[str, float]:
+        total = max(sum(self.seconds.values()), 1e-9)
+        return {k: v / total for k, v in self.seconds.items()}
+
+
 def main(argv: list[str] | None = None) -> dict:
     cfg = parse_config(argv)
-    out = Path(cfg.out)
-    if (out / "checkpoints").exists() and any((out / "checkpoints").iterdir()) and not cfg.resume:
-        sys.exit(f"{out} already holds a run; pass --resume to continue it or choose another --out.")
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+    prepare_out(cfg)
     run = build(cfg)
     progress, n = run.progress, run.curriculum.population_size
-    if cfg.resume and run.rotation.latest() is not None:
-        run.checkpoint.load(run.rotation.latest())  # after the collector, whose first reset drew reset noise
-        run.collector.rollouts_done = progress.rollouts
-        print(f"resumed from {run.rotation.latest()} at rollout {progress.rollouts}/{run.rollouts_total}")
+    if cfg.resume:
+        restore(run)
 
     # ---- training: one rollout of every env per iteration, PPO after each, evaluation every k generations
     bar = tqdm(total=run.rollouts_total * n, initial=progress.rollouts * n, unit="sim",
                desc=f"{cfg.curriculum}/{cfg.scenario}")
-    timer = dict.fromkeys(("collect", "curriculum", "ppo", "eval", "checkpoint", "viewer"), 0.0)
-    start = last = time.perf_counter()
+    timer = Timer()
     for rollout in run.collector:
-        now = time.perf_counter()
-        timer["collect"] += now - last - run.collector.curriculum_seconds
-        timer["curriculum"] += run.collector.curriculum_seconds
+        timer.seconds["collect"] -= run.collector.curriculum_seconds  # ask/tell ran inside the iteration
+        timer.seconds["curriculum"] += run.collector.curriculum_seconds
+        timer.lap("collect")
         batch = rollout.batch
         simulations = progress.rollouts * n + n
         for group in run.optim.param_groups:
@@ -475,39 +509,34 @@ def main(argv: list[str] | None = None) -> dict:
         if cfg.reward_scale != 1.0:
             batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
         losses = run.update(batch)
-        tick = time.perf_counter()
-        timer["ppo"] += tick - now
+        timer.lap("ppo")
 
         row = rollout_row(run, rollout, simulations, mean_reward, losses)
         progress.rollouts += 1
         finished = progress.rollouts == run.rollouts_total
-        if rollout.last_of_generation and cfg.eval_every and (rollout.generation + 1) % cfg.eval_every == 0 \
-                or finished and cfg.eval_every:
+        if evaluation_due(cfg, rollout, finished):
             point = evaluate_grid(run, simulations, rollout.generation)
             progress.evals.append(point)
             row.update({"eval/grid_distance": point["grid_distance"], "eval/grid_falls": point["grid_falls"]})
         progress.history.append(row)
         for key, value in row.items():
             run.logger.log_scalar(key, value, step=simulations)
-        timer["eval"] += time.perf_counter() - tick
+        timer.lap("eval")
 
-        tick = time.perf_counter()
         log_to_viewer(run.stream, run.env, run.curriculum, rollout, row, simulations,
                       progress.rollouts * cfg.episode_steps)
-        timer["viewer"] += time.perf_counter() - tick
+        timer.lap("viewer")
+        steps_s = progress.rollouts * n * cfg.episode_steps / max(time.perf_counter() - timer.start, 1e-9)
         bar.update(n)
-        steps_s = progress.rollouts * n * cfg.episode_steps / max(time.perf_counter() - start, 1e-9)
         bar.set_postfix(gen=rollout.generation, reward=f"{mean_reward:.3f}", steps_s=f"{steps_s:.0f}")
         if rollout.last_of_generation or finished:  # the final policy too: what the evaluation below saw
-            tick = time.perf_counter()
             run.rotation.save(run.checkpoint, step=progress.rollouts)
-            timer["checkpoint"] += time.perf_counter() - tick
-        last = time.perf_counter()
+            timer.lap("checkpoint")
     bar.close()
     run.collector.shutdown()
     run.stream.close()
 
-    metrics = final_metrics(run, start, timer)
+    metrics = final_metrics(run, timer)
     print(f"\n{'metric':28s} value")
     for key in ("grid_mean_distance", "standing_still_distance", "population_mean_distance", "quadrant_density",
                 "grid_falls", "simulations", "wall_time_s"):

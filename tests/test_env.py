@@ -41,7 +41,7 @@ def test_partial_reset_leaves_other_envs_bit_identical(rng):
     assert np.array_equal(env.sim.last_action[keep], last[keep])
     # the reset envs are back at the standing keyframe, up to the reset noise
     stand = env.quadruped.stand_qpos
-    assert np.abs(env.sim.qpos[~keep] - stand).max() <= env.sim.reset_noise + 1e-12
+    assert np.abs(env.sim.qpos[~keep] - stand).max() <= env.config.reset_noise + 1e-12
     assert not np.array_equal(env.sim.qpos[~keep], qpos[~keep])
     assert torch.equal(out["observation"][torch.from_numpy(keep)], td["observation"][torch.from_numpy(keep)])
 

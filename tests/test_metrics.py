@@ -7,7 +7,7 @@ from torchrl.envs import TransformedEnv
 from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
-from mol_torchrl.transforms import VelocityCommand
+from mol_torchrl.task import VelocityCommand
 
 
 def test_quadrant_density_extremes():

@@ -114,13 +114,15 @@ def test_out_that_is_a_file_is_refused(tmp_path, capsys):
     path.write_text("")
     with pytest.raises(SystemExit):
         ppo_mol.parse_config(["--out", str(path)])
-    assert "is a file; expected a directory" in capsys.readouterr().err
+    assert "expected a directory, not a file" in capsys.readouterr().err
 
 
-def test_existing_run_needs_resume(tmp_path):
+def test_existing_run_needs_resume(tmp_path, capsys):
     smoke(tmp_path)
-    with pytest.raises(SystemExit, match="already holds a run; pass --resume"):
+    capsys.readouterr()
+    with pytest.raises(SystemExit) as exit_info:
         smoke(tmp_path)
+    assert exit_info.value.code == 2 and "already holds a run; pass --resume" in capsys.readouterr().err
 
 
 def test_killed_run_resumes_to_the_same_result(tmp_path):

@@ -7,7 +7,7 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mol_torchrl.transforms import TrackingRewardConfig, normalized_reward, reward_terms, tracking_reward
+from mol_torchrl.task import TrackingRewardConfig, normalized_reward, reward_terms, tracking_reward
 
 CFG = TrackingRewardConfig()  # exponent 2, command scale 1, nominal height 0.28
 UP = torch.tensor([[0.0, 0.0, 1.0]])

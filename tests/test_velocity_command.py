@@ -12,7 +12,7 @@ from torchrl.envs.utils import check_env_specs
 
 from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedEnv
-from mol_torchrl.transforms import (
+from mol_torchrl.task import (
     REWARD_TERMS,
     FixedCommands,
     TrackingRewardConfig,
@@ -55,51 +55,61 @@ def test_command_is_in_the_observation_and_the_state_specs():
     assert torch.equal(spec.space.high, torch.full((2, 3), 1.0))
 
 
-def test_one_command_per_env_for_a_whole_rollout_and_a_fallen_env_keeps_it():
-    """Through a real Collector: robots flail and fall, restart, and keep their command."""
-    env = make_env(4, resample="full_reset")
+def test_through_a_collector_a_fallen_env_restarts_with_its_sources_command():
+    """Robots flail and fall inside a real Collector. With fixed commands (a curriculum's
+    population) every env keeps its own for the whole batch, falls included; with uniform ones a
+    fallen env draws a new command and the others keep theirs. Each batch starts from the source."""
     flail = lambda td: td.set("action", torch.ones(*td.batch_size, 12))  # noqa: E731
-    collector = Collector(env, flail, frames_per_batch=4 * 60, total_frames=4 * 120, reset_at_each_iter=True)
-    batches = [b.clone() for b in collector]
-    collector.shutdown()
-    first, second = batches
-    assert first["next", "terminated"].any(), "flailing robots should fall"
-    for batch in batches:  # [4, 60]: each env's command constant over the batch, resets included
-        assert torch.equal(batch["command"], batch["command"][:, :1].expand_as(batch["command"]))
-        assert torch.equal(batch["next", "command"], batch["command"])
-    # a new batch (full reset) drew new commands
-    assert not torch.equal(first["command"][:, 0], second["command"][:, 0])
+    fixed = torch.tensor([[0.5, 0.0, 0.0], [0.0, 0.5, 0.0], [0.0, 0.0, 0.5], [-0.5, 0.0, 0.0]])
+    for source in (FixedCommands(fixed), UniformCommands(seed=0)):
+        env = TransformedEnv(QuadrupedEnv(4, seed=0), VelocityCommand(source))
+        collector = Collector(env, flail, frames_per_batch=4 * 60, total_frames=4 * 120, reset_at_each_iter=True)
+        batches = [b.clone() for b in collector]
+        collector.shutdown()
+        for batch in batches:  # [4, 60]
+            fell = batch["next", "done"].squeeze(-1)
+            assert fell.any(), "flailing robots should fall"
+            assert torch.equal(batch["next", "command"], batch["command"])  # constant within a step
+            changed = (batch["command"][:, 1:] != batch["command"][:, :-1]).any(-1)
+            if isinstance(source, FixedCommands):
+                assert not changed.any() and torch.equal(batch["command"][:, 0], fixed)
+            else:  # a command changes exactly where the env's episode ended the step before
+                assert torch.equal(changed, fell[:, :-1]) and changed.any()
+        if isinstance(source, UniformCommands):
+            assert not torch.equal(batches[0]["command"][:, 0], batches[1]["command"][:, 0])
 
 
-def test_resample_modes():
-    never = make_env(3, resample="never")
-    a = never.reset()["command"].clone()
-    assert torch.equal(never.reset()["command"], a)  # full resets keep them
-    never.transform.set_commands(torch.zeros(3, 3))
-    assert torch.equal(never.reset()["command"], torch.zeros(3, 3))
+def test_a_reset_takes_the_commands_it_carries_else_the_sources():
+    env = make_env(3)
+    drawn = env.reset()["command"]
+    assert torch.equal(drawn, UniformCommands(seed=0)(3))  # the source's first draw
+    given = torch.tensor([[0.5, 0.0, 0.0], [0.0, -0.5, 0.0], [0.0, 0.0, 1.0]])
+    td = env.reset(TensorDict(command=given, batch_size=[3]))
+    assert torch.equal(td["command"], given)  # state at reset, TorchRL's way
+    rollout = env.rollout(5, auto_reset=False, tensordict=td)
+    assert torch.equal(rollout["next", "command"], given.unsqueeze(1).expand(3, 5, 3))
+    # a partial reset inside a rollout (TorchRL strips the state): the reset envs take the source's
+    td = td.set("_reset", torch.tensor([[True], [False], [True]]))
+    after = env.reset(td, select_reset_only=True)["command"]
+    assert torch.equal(after[1], given[1]) and not torch.equal(after[[0, 2]], given[[0, 2]])
+    # a new source, for the next resets (what the curriculum's collector does each generation)
+    env.transform.set_source(FixedCommands(torch.zeros(3, 3)))
+    assert torch.equal(env.reset()["command"], torch.zeros(3, 3))
 
-    episode = make_env(3, resample="episode")
-    td = episode.reset()
-    c0 = td["command"].clone()
-    td = td.set("_reset", torch.tensor([[True], [False], [False]]))
-    c1 = episode.reset(td)["command"]
-    assert not torch.equal(c1[0], c0[0]) and torch.equal(c1[1:], c0[1:])
 
-    with pytest.raises(ValueError, match="resample='sometimes'"):
-        make_env(1, resample="sometimes")
-
-
-def test_set_commands_is_validated():
+def test_commands_are_validated_wherever_they_come_from():
     env = make_env(2)
-    env.reset()
-    with pytest.raises(ValueError, match="outside the command space"):
-        env.transform.set_commands(torch.tensor([[2.0, 0.0, 0.0], [0.0, 0.0, 0.0]]))
-    with pytest.raises(ValueError, match="NaN"):
-        env.transform.set_commands(torch.tensor([[float("nan"), 0.0, 0.0], [0.0, 0.0, 0.0]]))
-    with pytest.raises(ValueError, match=r"shape \(3, 3\); expected \(2, 3\)"):
-        env.transform.set_commands(torch.zeros(3, 3))
+    for bad, message in [([[2.0, 0.0, 0.0], [0.0, 0.0, 0.0]], "outside the command space"),
+                         ([[float("nan"), 0.0, 0.0], [0.0, 0.0, 0.0]], "NaN")]:
+        with pytest.raises(ValueError, match=message):
+            env.reset(TensorDict(command=torch.tensor(bad), batch_size=[2]))
+        env.transform.set_source(FixedCommands(torch.tensor(bad)))
+        with pytest.raises(ValueError, match=message):
+            env.reset()
     with pytest.raises(ValueError, match="3 fixed commands cannot cover 2 envs"):
         TransformedEnv(QuadrupedEnv(2), VelocityCommand(FixedCommands(torch.zeros(3, 3)))).reset()
+    with pytest.raises(TypeError, match="expected a command source"):
+        VelocityCommand("uniform")
 
 
 def test_reward_is_the_tracking_reward_of_command_and_state():

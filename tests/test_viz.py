@@ -8,7 +8,7 @@ from torchrl.envs import Compose, TransformedEnv
 
 from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, fast_non_dominated_sort
 from mol_torchrl.envs import QuadrupedEnv
-from mol_torchrl.transforms import VelocityCommand
+from mol_torchrl.task import VelocityCommand
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode, rank_colors
 
 

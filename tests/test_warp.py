@@ -73,7 +73,7 @@ def test_partial_reset_and_instability_are_handled_on_the_device(pair):
     warp.reset(out.set("_reset", mask[:, None]))
     assert torch.equal(warp.sim.qpos[1], kept)
     stand = torch.as_tensor(warp.quadruped.stand, dtype=torch.float32)
-    assert (warp.sim.qpos[0, 7:] - stand).abs().max() <= warp.sim.reset_noise + 1e-6
+    assert (warp.sim.qpos[0, 7:] - stand).abs().max() <= warp.config.reset_noise + 1e-6
     assert not torch.equal(warp.sim.qpos[0], before[0])
 
 

@@ -3,7 +3,6 @@
 from mol_torchrl.curriculum.adr import ADRCurriculum
 from mol_torchrl.curriculum.archive import CommandArchive
 from mol_torchrl.curriculum.base import Curriculum
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.moead import MOEADCurriculum, das_dennis, partitions_for, tchebycheff
 from mol_torchrl.curriculum.nsga2 import NSGA2Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace, simplex_vertices
@@ -21,6 +20,7 @@ from mol_torchrl.curriculum.operators import (
 from mol_torchrl.curriculum.pareto import crowding_distance, dominates, fast_non_dominated_sort, rank_and_crowding
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.curriculum.variants import VARIANTS, LearningProgress, MagnitudeFitness, parse_curriculum
+from mol_torchrl.task.command_space import CommandSpace
 
 CURRICULA = {
     "nsga2": NSGA2Curriculum,

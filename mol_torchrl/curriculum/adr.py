@@ -22,7 +22,7 @@ from tensordict import TensorDict
 
 from mol_torchrl.curriculum.archive import CommandArchive
 from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
-from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.task.command_space import CommandSpace
 
 
 class ADRCurriculum(Curriculum):
@@ -37,6 +37,13 @@ class ADRCurriculum(Curriculum):
         initial_half_width: half-width of the initial ranges around the space's center, per
             dimension or one for all (in command units).
         performance_key: the told entry that measures performance.
+
+    Examples:
+        >>> from mol_torchrl.curriculum import ADRCurriculum
+        >>> from mol_torchrl.task import CommandSpace
+        >>> adr = ADRCurriculum(CommandSpace(), population_size=6, seed=0)
+        >>> bool((adr.ask()["command"].abs() <= 0.1 + 1e-6).all())  # ranges start narrow around 0
+        True
     """
 
     def __init__(

@@ -21,8 +21,8 @@ import abc
 import torch
 from tensordict import TensorDict
 
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.pareto import check_objectives
+from mol_torchrl.task.command_space import CommandSpace
 
 
 def check_population_size(population_size) -> None:

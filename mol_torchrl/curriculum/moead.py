@@ -22,7 +22,6 @@ import torch
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum.base import Curriculum, check_population_size, td_or_none, to_state
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
     PAPER_MUTATION,
@@ -31,6 +30,7 @@ from mol_torchrl.curriculum.operators import (
     make_offspring,
     with_immigrants,
 )
+from mol_torchrl.task.command_space import CommandSpace
 
 
 def das_dennis(partitions: int, num_objectives: int) -> torch.Tensor:
@@ -88,6 +88,12 @@ class MOEADCurriculum(Curriculum):
         prob_neighbor_mating: probability of mating within the neighbourhood.
         crossover, mutation, strength: schedules, as for NSGA-II.
         fitness, immigrants: named variants, as for NSGA-II.
+
+    Examples:
+        >>> from mol_torchrl.curriculum import MOEADCurriculum
+        >>> from mol_torchrl.task import CommandSpace
+        >>> MOEADCurriculum(CommandSpace(), population_size=50, seed=0).population_size  # 4 objectives: 56 weights
+        56
     """
 
     def __init__(

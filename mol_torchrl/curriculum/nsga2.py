@@ -21,7 +21,6 @@ import torch
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
     PAPER_MUTATION,
@@ -32,6 +31,7 @@ from mol_torchrl.curriculum.operators import (
     with_immigrants,
 )
 from mol_torchrl.curriculum.pareto import rank_and_crowding
+from mol_torchrl.task.command_space import CommandSpace
 
 
 class NSGA2Curriculum(Curriculum):
@@ -44,6 +44,17 @@ class NSGA2Curriculum(Curriculum):
         backend: Pareto ranking backend (see :func:`~mol_torchrl.curriculum.fast_non_dominated_sort`).
         fitness, immigrants: named variants (see :mod:`~mol_torchrl.curriculum.variants`); the
             defaults are the paper's method.
+
+    Examples:
+        >>> import torch
+        >>> from mol_torchrl.curriculum import NSGA2Curriculum
+        >>> from mol_torchrl.task import CommandSpace
+        >>> nsga2 = NSGA2Curriculum(CommandSpace(), population_size=8, seed=0)
+        >>> population = nsga2.ask()                     # TensorDict [8]: "command" [8, 3], ...
+        >>> population["objectives"] = torch.rand(8, 4)  # measured fitness (Algorithm 1), maximised
+        >>> nsga2.tell(population)
+        >>> nsga2.population()["rank"].shape, nsga2.generation
+        (torch.Size([8]), 1)
     """
 
     def __init__(

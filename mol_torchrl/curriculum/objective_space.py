@@ -16,7 +16,7 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.task.command_space import CommandSpace
 
 
 def simplex_vertices(dim: int) -> torch.Tensor:
@@ -37,6 +37,14 @@ class ObjectiveSpace:
     Args:
         dim: dimension of the command space (3 gives 4 objectives).
         space: the command space whose bounds normalise velocities (default +-1 per dimension).
+
+    Examples:
+        >>> import torch
+        >>> from mol_torchrl.curriculum import ObjectiveSpace
+        >>> objectives = ObjectiveSpace(3)
+        >>> on_vertex = objectives.vertices[:1].float()            # an achieved velocity along vertex 0
+        >>> objectives.fitness(on_vertex, torch.tensor([2.0])).round(decimals=3)
+        tensor([[2., 0., 0., 0.]])
     """
 
     def __init__(self, dim: int = 3, space: CommandSpace | None = None):

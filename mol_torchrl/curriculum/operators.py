@@ -10,7 +10,7 @@ from collections.abc import Sequence
 
 import torch
 
-from mol_torchrl.curriculum.command_space import CommandSpace
+from mol_torchrl.task.command_space import CommandSpace
 
 
 def _rand(shape, generator, device) -> torch.Tensor:

@@ -10,7 +10,14 @@ from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
 
 
 class RandomCurriculum(Curriculum):
-    """Uniform commands each generation; ``population()`` is NSGA-II survival over all commands told."""
+    """Uniform commands each generation; ``population()`` is NSGA-II survival over all commands told.
+
+    Examples:
+        >>> from mol_torchrl.curriculum import RandomCurriculum
+        >>> from mol_torchrl.task import CommandSpace
+        >>> RandomCurriculum(CommandSpace(), population_size=4, seed=0).ask()["command"].shape
+        torch.Size([4, 3])
+    """
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)

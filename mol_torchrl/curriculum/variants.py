@@ -35,8 +35,8 @@ import math
 import torch
 from tensordict import TensorDict
 
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+from mol_torchrl.task.command_space import CommandSpace
 
 IMMIGRANT_SHARE = 0.25  # of each generation's commands, for the "immigrants" variant
 

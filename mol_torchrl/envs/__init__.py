@@ -1,9 +1,11 @@
-"""Quadruped envs: the batched TorchRL env, its scenarios, the model and gymnasium registration."""
+"""Quadruped envs: the batched TorchRL env over one simulator contract (CPU and warp backends), its
+configuration, scenarios and model. (The gymnasium env, which adds the task, is in mol_torchrl.task.)"""
 
+from mol_torchrl.envs.config import QuadrupedConfig, substeps_for
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
 from mol_torchrl.envs.scenarios import SCENARIOS, Scenario, get_scenario
-from mol_torchrl.envs.simulator import QuadrupedSim
+from mol_torchrl.envs.simulator import QuadrupedSim, Simulator, make_simulator
 
 __all__ = [
     "BACKENDS",
@@ -11,16 +13,15 @@ __all__ = [
     "LEGS",
     "OBSERVATION_DIM",
     "OBSERVATION_LAYOUT",
+    "QuadrupedConfig",
     "QuadrupedEnv",
     "QuadrupedModel",
     "QuadrupedSim",
+    "Simulator",
     "SCENARIOS",
     "Scenario",
     "get_scenario",
     "load_quadruped",
+    "make_simulator",
+    "substeps_for",
 ]
-
-from mol_torchrl.envs.gym_env import ENV_ID, QuadrupedGymEnv, register_envs  # noqa: E402
-
-register_envs()
-__all__ += ["ENV_ID", "QuadrupedGymEnv", "register_envs"]

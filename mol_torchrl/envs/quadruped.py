@@ -6,18 +6,16 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from mol_torchrl.array_namespace import to_torch, xp
+from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
-from mol_torchrl.envs.simulator import COLUMNS, FEATURES, QuadrupedSim, substeps_for
-
-BACKENDS = ("cpu", "warp")
+from mol_torchrl.envs.simulator import BACKENDS, COLUMNS, FEATURES, make_simulator
 
 # the policy's observation: the first features of QuadrupedSim.features_block()
 OBSERVATION_LAYOUT = FEATURES[:6]
@@ -34,8 +32,9 @@ class QuadrupedEnv(EnvBase):
     """A 12-DoF quadruped, ``num_envs`` simulations stepped at once, batch_size ``[num_envs]``.
 
     The env simulates and observes; the task (a velocity command and the tracking reward) is
-    composed on top of it by transforms (:class:`~mol_torchrl.transforms.VelocityCommand`), so its
-    own ``reward`` is 0.
+    composed on top of it by a transform (:class:`~mol_torchrl.task.VelocityCommand`), so its own
+    ``reward`` is 0. The physics is a :class:`~mol_torchrl.envs.simulator.Simulator` of the chosen
+    backend; the env itself has no backend-specific code.
 
     Args:
         num_envs: number of simulations (> 0).
@@ -50,15 +49,9 @@ class QuadrupedEnv(EnvBase):
             physics, observations and flags stay on the device as torch tensors; needs the
             ``warp`` extra).
         model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract).
-        control_period: seconds per control step: 0.02 (default) or the paper's 0.1.
-        timestep: physics timestep in seconds; ``control_period`` must be a multiple of it.
-            Default 0.005 s with the model's ``implicitfast`` integrator (largest stable step:
-            ``benchmarks/timestep_stability.py``).
-        episode_steps: control steps before truncation (400).
-        action_scale: radians of position target per unit of action around the standing pose.
-        reset_noise: half-width of the uniform reset noise on joint angles and velocities.
-        fall_tilt_degrees: a tilt of the base's up axis beyond this ends the episode.
-        fall_height: a base below this height (m) ends the episode; a base contact always does.
+        control_period, timestep, episode_steps, action_scale, reset_noise, fall_tilt_degrees,
+            fall_height: the :class:`~mol_torchrl.envs.QuadrupedConfig` fields, whose defaults
+            these are (``env.config`` holds them).
         nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
         joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
             follow our naming.
@@ -67,6 +60,16 @@ class QuadrupedEnv(EnvBase):
     ``velocity`` (vx, vy in the body frame, yaw rate), ``base_height``, ``up``, ``joint_pos``
     (absolute), ``joint_vel``, ``applied_action``, and ``unstable`` (the env went numerically
     unstable and was reset; the step is then truncated).
+
+    Examples:
+        >>> import torch
+        >>> from torchrl.envs.utils import check_env_specs
+        >>> from mol_torchrl.envs import QuadrupedEnv
+        >>> env = QuadrupedEnv(4, "limited", seed=0)
+        >>> check_env_specs(env)
+        >>> rollout = env.rollout(10, break_when_any_done=False)
+        >>> rollout["next", "observation"].shape, env.config.substeps
+        (torch.Size([4, 10, 45]), 4)
     """
 
     batch_locked = True
@@ -80,33 +83,32 @@ class QuadrupedEnv(EnvBase):
         device: torch.device | str = "cpu",
         backend: str = "cpu",
         model_path: str | Path | None = None,
-        control_period: float = 0.02,
-        timestep: float = 0.005,
-        episode_steps: int = 400,
-        action_scale: float = 0.5,
-        reset_noise: float = 0.05,
-        fall_tilt_degrees: float = 60.0,
-        fall_height: float = 0.12,
+        control_period: float = QuadrupedConfig.control_period,
+        timestep: float = QuadrupedConfig.timestep,
+        episode_steps: int = QuadrupedConfig.episode_steps,
+        action_scale: float = QuadrupedConfig.action_scale,
+        reset_noise: float = QuadrupedConfig.reset_noise,
+        fall_tilt_degrees: float = QuadrupedConfig.fall_tilt_degrees,
+        fall_height: float = QuadrupedConfig.fall_height,
         nthread: int | None = None,
         joint_names: Sequence[str] | None = None,
         actuator_names: Sequence[str] | None = None,
         foot_geoms: Sequence[str] | None = None,
         keyframe: str | int = "stand",
     ):
-        if not isinstance(num_envs, int) or num_envs <= 0:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs <= 0:
             raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
-        if episode_steps <= 0:
-            raise ValueError(f"episode_steps={episode_steps} must be a positive integer.")
         if backend not in BACKENDS:
             raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
         if torch.device(device).type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
-        substeps = substeps_for(control_period, timestep)
+        self.config = QuadrupedConfig(control_period=control_period, timestep=timestep, episode_steps=episode_steps,
+                                      action_scale=action_scale, reset_noise=reset_noise,
+                                      fall_tilt_degrees=fall_tilt_degrees, fall_height=fall_height)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs
-        self.control_period = control_period
-        self.episode_steps = episode_steps
+        self.control_period, self.episode_steps = control_period, episode_steps
         self.quadruped = load_quadruped(
             model_path,
             scenario=self.scenario,
@@ -117,19 +119,9 @@ class QuadrupedEnv(EnvBase):
             keyframe=keyframe,
         )
         self.backend = backend
-        common = dict(scenario=self.scenario, substeps=substeps, action_scale=action_scale, reset_noise=reset_noise,
-                      fall_tilt_degrees=fall_tilt_degrees, fall_height=fall_height)
-        if backend == "warp":
-            from mol_torchrl.envs.warp_simulator import WarpQuadrupedSim
-
-            self.sim = WarpQuadrupedSim(self.quadruped, num_envs, device=self.device, seed=seed, **common)
-            self._steps = torch.zeros(num_envs, dtype=torch.long, device=self.device)
-        else:
-            self.sim = QuadrupedSim(self.quadruped, num_envs, nthread=os.cpu_count() if nthread is None else nthread,
-                                    **common)
-            self._steps = np.zeros(num_envs, dtype=np.int64)
+        self.sim = make_simulator(backend, self.quadruped, num_envs, self.scenario, self.config, device=self.device,
+                                  seed=seed, nthread=os.cpu_count() if nthread is None else nthread)
         self._make_specs()
-        self._rng = np.random.default_rng(seed)  # the cpu backend's reset noise (warp: the sim's generator)
 
     # ---------------------------------------------------------------- specs
     def _make_specs(self) -> None:
@@ -162,7 +154,7 @@ class QuadrupedEnv(EnvBase):
         return self.sim.unstable_total
 
     # ---------------------------------------------------------------- observation
-    def _output(self, unstable: np.ndarray | None, terminal: bool) -> TensorDict:
+    def _output(self, unstable, terminal: bool) -> TensorDict:
         """The output tensordict of the current state, every observation key a view of one new
         array; with ``terminal``, the reward and the done flags of a step too. The sim's arrays are
         numpy (cpu backend: the flags are numpy ops too, then shared with torch without a copy) or
@@ -173,7 +165,7 @@ class QuadrupedEnv(EnvBase):
             unstable = x.zeros_like(raw[:, 0]) > 0
         if terminal:
             terminated = self.sim.fallen(raw) & ~unstable
-            truncated = (self._steps >= self.episode_steps) | unstable
+            truncated = (self.sim.steps >= self.episode_steps) | unstable
         else:
             terminated = truncated = x.zeros_like(unstable)
         flags = x.stack((unstable, terminated, truncated, terminated | truncated), axis=1)[:, :, None]
@@ -191,11 +183,9 @@ class QuadrupedEnv(EnvBase):
         mask = None
         if tensordict is not None and "_reset" in tensordict.keys():
             mask = tensordict.get("_reset").reshape(-1)
-            mask = mask.cpu().numpy() if self.backend == "cpu" else mask.to(self.device)
-            if mask.all():
+            if bool(mask.all()):
                 mask = None
-        self.sim.reset(mask, rng=self._rng)
-        self._steps[slice(None) if mask is None else mask] = 0
+        self.sim.reset(mask)
         return self._output(None, terminal=False)
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
@@ -206,22 +196,15 @@ class QuadrupedEnv(EnvBase):
         if not bool(finite.all()):
             bad = torch.nonzero(~finite).reshape(-1).tolist()
             raise ValueError(f"action holds NaN or inf values in envs {bad}; expected finite values in [-1, 1].")
-        action = action.detach().cpu().numpy() if self.backend == "cpu" else action.detach()
         unstable = self.sim.step(action)
-        self._steps += 1
         return self._output(unstable, terminal=True)
 
     def _set_seed(self, seed: int | None) -> None:
-        self._rng = np.random.default_rng(seed)
-        if self.backend == "warp":
-            self.sim.set_seed(seed)
+        self.sim.set_seed(seed)
 
     def rng_state(self) -> dict:
         """The reset-noise generator's state (for checkpoints; JSON-serialisable)."""
-        return self.sim.rng_state() if self.backend == "warp" else self._rng.bit_generator.state
+        return self.sim.rng_state()
 
     def set_rng_state(self, state: dict) -> None:
-        if self.backend == "warp":
-            self.sim.set_rng_state(state)
-        else:
-            self._rng.bit_generator.state = state
+        self.sim.set_rng_state(state)

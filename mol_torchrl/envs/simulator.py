@@ -1,9 +1,14 @@
-"""Batched quadruped simulation on the CPU: MuJoCo's ``mujoco.batch.Batch``.
+"""Batched quadruped simulation: the contract both backends implement, and the CPU backend.
 
-:class:`QuadrupedSim` is the physics shared by :class:`~mol_torchrl.envs.QuadrupedEnv` (TorchRL,
-N envs) and the gymnasium env (one env). It turns actions into position targets, steps all
-simulations at once in MuJoCo's own thread pool, resets some or all of them, detects unstable
-ones, and reads the features every consumer needs from MuJoCo's own sensors (added to every model
+:class:`Simulator` holds what the backends share, written once over numpy arrays and torch
+tensors alike: actions to position targets (clip, the scenario's dead zone, the target limits),
+the step counter, unstable simulations counted and reset, the fall rule. A backend supplies the
+physics (``_advance``), resets (``_reset_states``), the feature block and the base contact.
+
+:class:`QuadrupedSim` is the CPU backend, shared by :class:`~mol_torchrl.envs.QuadrupedEnv`
+(TorchRL, N envs) and the gymnasium env (one env): MuJoCo's ``mujoco.batch.Batch`` steps all
+simulations at once in its own thread pool, and the features every consumer needs come from
+MuJoCo's own sensors (added to every model
 by :func:`~mol_torchrl.envs.model.load_quadruped`), computed inside the C step at the new state: the
 batch is persistent, so ``step(stage=mjSTAGE_VEL)`` costs nothing extra (its next step continues
 from those stages; measured equal in speed and bit-identical in trajectory to a plain batch). No
@@ -14,10 +19,16 @@ several times less than torch's dispatch).
 
 from __future__ import annotations
 
+import abc
+import math
+
 import mujoco
 import numpy as np
+import torch
 from mujoco.batch import Batch, SimulationError
 
+from mol_torchrl.array_namespace import xp
+from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import FEATURE_SENSORS, QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
 
@@ -74,54 +85,129 @@ def _sensor_gather(model: QuadrupedModel) -> tuple[np.ndarray, np.ndarray, np.nd
     return gather, sign, offset
 
 
-def substeps_for(control_period: float, timestep: float) -> int:
-    """Physics steps per control step; the period must be a positive multiple of the timestep."""
-    substeps = round(control_period / timestep)
-    if substeps < 1 or abs(substeps * timestep - control_period) > 1e-9:
-        raise ValueError(f"control_period={control_period} must be a positive multiple of timestep={timestep}.")
-    return substeps
+class Simulator(abc.ABC):
+    """N simulations of one quadruped model, stepped together: the contract of both backends.
 
-
-class QuadrupedSim:
-    """N simulations of one quadruped model, stepped together.
+    Arrays live in the backend's namespace: numpy on the CPU, torch tensors on the warp
+    backend's device; :meth:`step` and :meth:`reset` take torch tensors (or numpy) and convert.
 
     Args:
         model: the resolved model (see :func:`~mol_torchrl.envs.model.load_quadruped`); the
             scenario's joint confinements are already in it.
         num_envs: number of simulations.
         scenario: the scenario, whose action dead zone is applied here.
-        substeps: physics steps per control step.
-        action_scale: radians of position target per unit of action.
-        reset_noise: half-width of the uniform noise added at reset to joint angles (rad) and to
-            all velocities (m/s, rad/s).
-        fall_tilt_degrees: a base tilted further than this from upright has fallen.
-        fall_height: a base lower than this (m) has fallen; a base touching anything has too.
-        nthread: threads of MuJoCo's pool (0: all cores).
+        config: substeps, action scale, reset noise and the fall rule.
     """
 
-    def __init__(
-        self,
-        model: QuadrupedModel,
-        num_envs: int,
-        *,
-        scenario: Scenario,
-        substeps: int,
-        action_scale: float,
-        reset_noise: float,
-        fall_tilt_degrees: float = 60.0,
-        fall_height: float = 0.12,
-        nthread: int = 0,
-    ):
-        self.model = model
-        self.num_envs = num_envs
-        self.scenario = scenario
-        self.substeps = substeps
-        self.action_scale = action_scale
-        self.reset_noise = reset_noise
-        if not 0 < fall_tilt_degrees <= 180:
-            raise ValueError(f"fall_tilt_degrees={fall_tilt_degrees} must lie in (0, 180].")
-        self._min_up_z = float(np.cos(np.radians(fall_tilt_degrees)))
-        self.fall_height = fall_height
+    def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig):
+        self.model, self.num_envs, self.scenario, self.config = model, num_envs, scenario, config
+        self.substeps = config.substeps
+        self._min_up_z = math.cos(math.radians(config.fall_tilt_degrees))
+        self.unstable_total = 0  # unstable simulations reset since construction
+
+    def _setup_arrays(self) -> None:
+        """The model's constants and the per-simulation state, in this backend's namespace."""
+        m = self.model
+        self._stand, self._ctrl_low, self._ctrl_high = (self._array(a) for a in (m.stand, m.ctrl_low, m.ctrl_high))
+        self.last_action = self._array(np.zeros((self.num_envs, 12)))
+        self.steps = self._array(np.zeros(self.num_envs, dtype=np.int64))  # control steps since each reset
+
+    # ---------------------------------------------------------------- what a backend supplies
+    @abc.abstractmethod
+    def _array(self, values: np.ndarray):
+        """``values`` in this backend's namespace (and dtype: float32 on warp)."""
+
+    @abc.abstractmethod
+    def _convert(self, x):
+        """A torch tensor or numpy array (an action, a reset mask) into this backend's namespace."""
+
+    @abc.abstractmethod
+    def _advance(self, targets):
+        """Set the position targets [N, 12] and step one control period; the mask [N] of the
+        simulations that went unstable (not yet reset)."""
+
+    @abc.abstractmethod
+    def _reset_states(self, mask) -> None:
+        """Standing keyframe plus reset noise where ``mask`` is true, then the sensors of the new state."""
+
+    @abc.abstractmethod
+    def features_block(self):
+        """Every feature of ``FEATURES``, side by side in one new float32 array [N, 76]."""
+
+    @abc.abstractmethod
+    def base_contact(self):
+        """Bool [N]: the base touches something (from the ``base_touch`` sensor, if the model has it)."""
+
+    @abc.abstractmethod
+    def set_seed(self, seed: int | None) -> None:
+        """Seed the reset noise."""
+
+    @abc.abstractmethod
+    def rng_state(self) -> dict:
+        """The reset noise generator's state (JSON-serialisable, for checkpoints)."""
+
+    @abc.abstractmethod
+    def set_rng_state(self, state: dict) -> None:
+        """Restore :meth:`rng_state`."""
+
+    # ---------------------------------------------------------------- shared
+    def applied_action(self, action):
+        """What the robot gets from ``action``: clipped to [-1, 1], then the scenario's dead zone."""
+        x = xp(action)
+        action = x.clip(action, -1.0, 1.0)
+        deadzone = self.scenario.action_deadzone
+        if deadzone > 0:
+            action = x.where(abs(action) < deadzone, 0.0, action)
+        return action
+
+    def step(self, action) -> np.ndarray | torch.Tensor:
+        """Apply ``action`` [N, 12] for one control period. Returns the bool mask [N] of the
+        simulations that went unstable; those are already reset to a fresh start."""
+        self.last_action = self.applied_action(self._convert(action))
+        targets = xp(self.last_action).clip(self._stand + self.config.action_scale * self.last_action,
+                                            self._ctrl_low, self._ctrl_high)
+        unstable = self._advance(targets)
+        self.steps += 1
+        count = int(unstable.sum())
+        if count:
+            self.unstable_total += count
+            self.reset(unstable)
+        return unstable
+
+    def reset(self, mask=None) -> None:
+        """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
+        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity."""
+        mask = self._convert(mask).reshape(self.num_envs) if mask is not None else None
+        if mask is not None and not bool(mask.any()):
+            return
+        self._reset_states(mask)
+        where = slice(None) if mask is None else mask
+        self.last_action[where] = 0.0
+        self.steps[where] = 0
+
+    def fallen(self, block):
+        """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
+        up_z, height = block[:, COLUMNS["up"].stop - 1], block[:, COLUMNS["base_height"].start]
+        return (up_z < self._min_up_z) | (height < self.config.fall_height) | self.base_contact()
+
+    def features(self) -> dict:
+        """The features by name, as views of one :meth:`features_block`."""
+        block = self.features_block()
+        return {name: block[:, cols] for name, cols in COLUMNS.items()}
+
+
+class QuadrupedSim(Simulator):
+    """The CPU backend: MuJoCo's ``mujoco.batch.Batch`` on a thread pool, features from sensors.
+
+    Args:
+        model, num_envs, scenario, config: see :class:`Simulator`.
+        nthread: threads of MuJoCo's pool (0: all cores).
+        seed: seed of the reset noise (numpy's generator).
+    """
+
+    def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig,
+                 *, nthread: int = 0, seed: int | None = None):
+        super().__init__(model, num_envs, scenario, config)
         # persistent: one MjData per simulation, so that the sensors computed at the end of a step
         # (stage VEL) are where the next step starts from, at no extra cost
         self.batch = Batch(model.mj, num_envs, nthread, persistent=True)
@@ -132,24 +218,17 @@ class QuadrupedSim:
         self._gather, self._sign, self._offset = _sensor_gather(model)
         self._split = COLUMNS["last_action"].start
         self._warnings = self.batch.warning  # (N, nwarning, [lastinfo, number]), live
-        self.last_action = np.zeros((num_envs, 12))
-        self.unstable_total = 0  # unstable simulations reset since construction
+        self.rng = np.random.default_rng(seed)
+        self._setup_arrays()
 
-    # ---------------------------------------------------------------- actions and stepping
-    def applied_action(self, action: np.ndarray) -> np.ndarray:
-        """What the robot gets from ``action``: clipped to [-1, 1], then the scenario's dead zone."""
-        action = np.clip(action, -1.0, 1.0)
-        deadzone = self.scenario.action_deadzone
-        if deadzone > 0:
-            action = np.where(np.abs(action) < deadzone, 0.0, action)
-        return action
+    def _array(self, values: np.ndarray) -> np.ndarray:
+        return np.array(values)
 
-    def step(self, action: np.ndarray) -> np.ndarray:
-        """Apply ``action`` [N, 12] for one control period. Returns the bool mask [N] of the
-        simulations that went unstable; those are already reset to a fresh start."""
-        m = self.model
-        self.last_action = self.applied_action(action)
-        self.ctrl[:, m.act_idx] = np.clip(m.stand + self.action_scale * self.last_action, m.ctrl_low, m.ctrl_high)
+    def _convert(self, x) -> np.ndarray:
+        return x.detach().cpu().numpy() if isinstance(x, torch.Tensor) else np.asarray(x)
+
+    def _advance(self, targets: np.ndarray) -> np.ndarray:
+        self.ctrl[:, self.model.act_idx] = targets
         before = self._warnings[:, _INSTABILITY, 1].sum(1)
         try:
             self.batch.step(nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
@@ -159,27 +238,16 @@ class QuadrupedSim:
         unstable = self._warnings[:, _INSTABILITY, 1].sum(1) != before
         if failed is not None:
             unstable[failed] = True
-        if unstable.any():
-            self.unstable_total += int(unstable.sum())
-            self.reset(unstable)
         return unstable
 
-    # ---------------------------------------------------------------- resets
-    def reset(self, mask: np.ndarray | None = None, rng: np.random.Generator | None = None) -> None:
-        """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
-        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity."""
+    def _reset_states(self, mask: np.ndarray | None) -> None:
         ids = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
-        if ids.size == 0:
-            return
-        m = self.model
+        m, noise = self.model, self.config.reset_noise
         self.batch.reset(ids=ids, keyframe=m.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
-        if self.reset_noise > 0:
-            rng = rng if rng is not None else np.random.default_rng()
-            noise = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, 12))
-            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + noise
+        if noise > 0:
+            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + self.rng.uniform(-noise, noise, (ids.size, 12))
             self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
-            self.qvel[ids] = rng.uniform(-self.reset_noise, self.reset_noise, (ids.size, self.qvel.shape[1]))
-        self.last_action[ids] = 0.0
+            self.qvel[ids] = self.rng.uniform(-noise, noise, (ids.size, self.qvel.shape[1]))
         self.forward(ids)  # sensors of the new state
 
     def forward(self, ids: np.ndarray | None = None) -> None:
@@ -188,26 +256,37 @@ class QuadrupedSim:
         persistent, so its next step would otherwise start from the stages of the old state."""
         self.batch.forward(ids=ids, stage=mujoco.mjtStage.mjSTAGE_ACC)
 
-    # ---------------------------------------------------------------- features
     def features_block(self) -> np.ndarray:
-        """Every feature of ``FEATURES``, side by side in one new float32 array [N, 76]."""
         f = self.sensordata[:, self._gather]
         f *= self._sign
         f -= self._offset
         return np.concatenate((f[:, : self._split], self.last_action, f[:, self._split :]), axis=1, dtype=np.float32)
 
-    def fallen(self, block: np.ndarray) -> np.ndarray:
-        """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
-        up_z, height = block[:, COLUMNS["up"].stop - 1], block[:, COLUMNS["base_height"].start]
-        return (up_z < self._min_up_z) | (height < self.fall_height) | self.base_contact()
-
-    def features(self) -> dict[str, np.ndarray]:
-        """The features by name, as views of one :meth:`features_block`."""
-        block = self.features_block()
-        return {name: block[:, cols] for name, cols in COLUMNS.items()}
-
     def base_contact(self) -> np.ndarray:
-        """Bool [N]: the base touches something (from the ``base_touch`` sensor, if the model has it)."""
         if self.model.base_touch_adr is None:
             return np.zeros(self.num_envs, dtype=bool)
         return self.sensordata[:, self.model.base_touch_adr] > 0
+
+    def set_seed(self, seed: int | None) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def rng_state(self) -> dict:
+        return self.rng.bit_generator.state
+
+    def set_rng_state(self, state: dict) -> None:
+        self.rng.bit_generator.state = state
+
+
+def make_simulator(backend: str, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig,
+                   *, device: torch.device, seed: int | None = None, nthread: int = 0) -> Simulator:
+    """The simulator of ``backend``: ``"cpu"`` (MuJoCo's ``mujoco.batch``) or ``"warp"`` (mujoco-warp on ``device``)."""
+    if backend == "warp":
+        from mol_torchrl.envs.warp_simulator import WarpQuadrupedSim  # needs the warp extra
+
+        return WarpQuadrupedSim(model, num_envs, scenario, config, device=device, seed=seed)
+    if backend == "cpu":
+        return QuadrupedSim(model, num_envs, scenario, config, nthread=nthread, seed=seed)
+    raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
+
+
+BACKENDS = ("cpu", "warp")

@@ -1,7 +1,8 @@
 """Batched quadruped simulation on mujoco-warp: the physics on a CUDA GPU (or Warp's CPU device).
 
-:class:`WarpQuadrupedSim` is :class:`~mol_torchrl.envs.simulator.QuadrupedSim`'s counterpart:
-the same actions-to-targets mapping, resets, fall and instability rules and feature block, with
+:class:`WarpQuadrupedSim` is :class:`~mol_torchrl.envs.simulator.QuadrupedSim`'s counterpart under
+the same :class:`~mol_torchrl.envs.simulator.Simulator` contract (whose actions-to-targets mapping,
+step counter, instability handling and fall rule it shares), with
 every array a torch view of mujoco-warp's own device memory (``wp.to_torch``: no copy, no trip
 through the host). On CUDA, warp works on its own stream ordered against torch's current stream
 by events (no host wait), and the substeps of a control step are captured once as a CUDA graph;
@@ -15,11 +16,13 @@ from __future__ import annotations
 
 from contextlib import contextmanager
 
+import numpy as np
 import torch
 
+from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
-from mol_torchrl.envs.simulator import COLUMNS
+from mol_torchrl.envs.simulator import Simulator
 
 # MuJoCo's C engine resets a simulation whose qpos, qvel or qacc is NaN, inf or beyond 1e10
 # (mjMAXVAL); mujoco-warp does not check, so this backend does it in torch after each control step.
@@ -52,13 +55,13 @@ def warp_device(device: torch.device) -> str:
     raise ValueError(f"device={str(device)!r}: the warp backend runs on 'cuda' or 'cpu'.")
 
 
-class WarpQuadrupedSim:
+class WarpQuadrupedSim(Simulator):
     """N simulations of one quadruped model on mujoco-warp, stepped together.
 
-    Same arguments and methods as :class:`~mol_torchrl.envs.simulator.QuadrupedSim`, on torch
-    tensors of ``device``; ``reset`` draws its noise from a torch generator on that device.
-
     Args:
+        model, num_envs, scenario, config: see :class:`~mol_torchrl.envs.simulator.Simulator`.
+        device: ``"cuda"`` (or Warp's slow ``"cpu"`` device, for tests).
+        seed: seed of the reset noise (a torch generator on the device).
         nconmax, njmax: contacts and constraint rows allocated per world (mujoco-warp preallocates).
     """
 
@@ -66,32 +69,19 @@ class WarpQuadrupedSim:
         self,
         model: QuadrupedModel,
         num_envs: int,
-        *,
         scenario: Scenario,
-        substeps: int,
-        action_scale: float,
-        reset_noise: float,
+        config: QuadrupedConfig,
+        *,
         device: torch.device | str = "cuda",
         seed: int | None = None,
-        fall_tilt_degrees: float = 60.0,
-        fall_height: float = 0.12,
         nconmax: int = 48,
         njmax: int = 192,
     ):
+        super().__init__(model, num_envs, scenario, config)
         wp, mjw = import_warp()
         self._wp, self._mjw = wp, mjw
         self.device = torch.device(device)
         self._wp_device = warp_device(self.device)
-        if not 0 < fall_tilt_degrees <= 180:
-            raise ValueError(f"fall_tilt_degrees={fall_tilt_degrees} must lie in (0, 180].")
-        self.model = model
-        self.num_envs = num_envs
-        self.scenario = scenario
-        self.substeps = substeps
-        self.action_scale = action_scale
-        self.reset_noise = reset_noise
-        self._min_up_z = float(torch.cos(torch.deg2rad(torch.tensor(fall_tilt_degrees, dtype=torch.float64))))
-        self.fall_height = fall_height
         self._stream = None if self.device.type != "cuda" else wp.Stream(self._wp_device)
         with self._scope():
             self.m = mjw.put_model(model.mj)
@@ -106,24 +96,20 @@ class WarpQuadrupedSim:
         self._keys = wp.to_torch(self._key)
         as_t = lambda a, dtype=torch.long: torch.as_tensor(a, dtype=dtype, device=self.device)  # noqa: E731
         self._act_idx, self._qpos_idx, self._dof_idx = as_t(model.act_idx), as_t(model.qpos_idx), as_t(model.dof_idx)
-        self._stand = as_t(model.stand, torch.float32)
-        self._ctrl_low, self._ctrl_high = as_t(model.ctrl_low, torch.float32), as_t(model.ctrl_high, torch.float32)
         self._joint_low, self._joint_high = as_t(model.joint_low, torch.float32), as_t(model.joint_high, torch.float32)
         self._generator = torch.Generator(device=self.device)
         self.set_seed(seed)
-        self.last_action = torch.zeros(num_envs, 12, device=self.device)
-        self.unstable_total = 0  # unstable simulations reset since construction
         self._graph = None  # the captured substeps (CUDA only)
+        self._setup_arrays()
         self.reset()
 
-    # ---------------------------------------------------------------- actions and stepping
-    def applied_action(self, action: torch.Tensor) -> torch.Tensor:
-        """What the robot gets from ``action``: clipped to [-1, 1], then the scenario's dead zone."""
-        action = action.to(self.device, torch.float32).clamp(-1.0, 1.0)
-        deadzone = self.scenario.action_deadzone
-        if deadzone > 0:
-            action = torch.where(action.abs() < deadzone, torch.zeros_like(action), action)
-        return action
+    def _array(self, values: np.ndarray) -> torch.Tensor:
+        values = torch.as_tensor(values, device=self.device)
+        return values.float() if values.is_floating_point() else values
+
+    def _convert(self, x) -> torch.Tensor:
+        x = torch.as_tensor(x, device=self.device)
+        return x.detach().float() if x.is_floating_point() else x
 
     def _substeps(self) -> None:
         for _ in range(self.substeps):
@@ -144,7 +130,8 @@ class WarpQuadrupedSim:
                 yield
             torch_stream.wait_stream(self._stream)
 
-    def _advance(self) -> None:
+    def _advance(self, targets: torch.Tensor) -> torch.Tensor:
+        self.ctrl[:, self._act_idx] = targets
         with self._scope():
             if self._stream is None:
                 self._substeps()
@@ -155,43 +142,22 @@ class WarpQuadrupedSim:
                 self._graph = capture.graph
             else:
                 self._wp.capture_launch(self._graph, stream=self._stream)
-
-    def step(self, action: torch.Tensor) -> torch.Tensor:
-        """Apply ``action`` [N, 12] for one control period. Returns the bool mask [N] of the
-        simulations that went unstable; those are already reset to a fresh start."""
-        self.last_action = self.applied_action(action)
-        target = (self._stand + self.action_scale * self.last_action).clamp(self._ctrl_low, self._ctrl_high)
-        self.ctrl[:, self._act_idx] = target
-        self._advance()
+        # mujoco-warp runs none of MuJoCo's checks: NaN, inf or past 1e10 in the state is instability
         state = torch.cat((self.qpos, self.qvel, self.qacc), dim=1)
-        unstable = ~torch.isfinite(state).all(1) | (state.abs() > _MAX_VALUE).any(1)
-        if self.device.type != "cuda" or bool(unstable.any()):  # CUDA: one host sync per step, a bool
-            count = int(unstable.sum())
-            if count:
-                self.unstable_total += count
-                self.reset(unstable)
-        return unstable
+        return ~torch.isfinite(state).all(1) | (state.abs() > _MAX_VALUE).any(1)
 
-    # ---------------------------------------------------------------- resets
-    def reset(self, mask: torch.Tensor | None = None, rng=None) -> None:
-        """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
-        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity.
-        ``rng`` is ignored: the noise comes from this sim's torch generator on the device."""
-        n = self.num_envs
-        mask = torch.ones(n, dtype=torch.bool, device=self.device) if mask is None else torch.as_tensor(
-            mask, dtype=torch.bool, device=self.device
-        ).reshape(n)
-        keyframe = self.model.keyframe
-        self._keys.copy_(torch.where(mask, keyframe, -1))  # worlds with key -1 are left alone
+    def _reset_states(self, mask: torch.Tensor | None) -> None:
+        n, noise = self.num_envs, self.config.reset_noise
+        mask = torch.ones(n, dtype=torch.bool, device=self.device) if mask is None else mask.bool()
+        self._keys.copy_(torch.where(mask, self.model.keyframe, -1))  # worlds with key -1 are left alone
         with self._scope():
             self._mjw.reset_data_keyframe(self.m, self.d, self._key)
-        if self.reset_noise > 0:
+        if noise > 0:
             u = lambda *shape: (torch.rand(*shape, generator=self._generator, device=self.device) * 2 - 1)  # noqa: E731
-            joints = self.qpos[:, self._qpos_idx] + self.reset_noise * u(n, 12)
+            joints = self.qpos[:, self._qpos_idx] + noise * u(n, 12)
             joints = torch.maximum(torch.minimum(joints, self._joint_high), self._joint_low)
             self.qpos[:, self._qpos_idx] = torch.where(mask[:, None], joints, self.qpos[:, self._qpos_idx])
-            self.qvel.copy_(torch.where(mask[:, None], self.reset_noise * u(*self.qvel.shape), self.qvel))
-        self.last_action = torch.where(mask[:, None], torch.zeros_like(self.last_action), self.last_action)
+            self.qvel.copy_(torch.where(mask[:, None], noise * u(*self.qvel.shape), self.qvel))
         self.forward()
 
     def forward(self) -> None:
@@ -199,27 +165,18 @@ class WarpQuadrupedSim:
         with self._scope():
             self._mjw.forward(self.m, self.d)
 
-    # ---------------------------------------------------------------- features
     def features_block(self) -> torch.Tensor:
-        """Every feature of ``FEATURES``, side by side in one new float32 tensor [N, 76] on the device."""
         r = rotation_matrices(self.qpos[:, 3:7])
         lin_vel = torch.einsum("nji,nj->ni", r, self.qvel[:, 0:3])  # R^T v: world -> body
         parts = feature_parts(self.qpos, self.qvel, r, lin_vel, self._qpos_idx, self._dof_idx, self._stand,
                               self.last_action)
         return torch.cat(parts, dim=1).float()
 
-    def fallen(self, block: torch.Tensor) -> torch.Tensor:
-        """Bool [N]: which robots of a :meth:`features_block` have fallen (tilt, height, base contact)."""
-        up_z, height = block[:, COLUMNS["up"].stop - 1], block[:, COLUMNS["base_height"].start]
-        return (up_z < self._min_up_z) | (height < self.fall_height) | self.base_contact()
-
     def base_contact(self) -> torch.Tensor:
-        """Bool [N]: the base touches something (from the ``base_touch`` sensor, if the model has it)."""
         if self.model.base_touch_adr is None:
             return torch.zeros(self.num_envs, dtype=torch.bool, device=self.device)
         return self.sensordata[:, self.model.base_touch_adr] > 0
 
-    # ---------------------------------------------------------------- state
     def set_seed(self, seed: int | None) -> None:
         self._generator.manual_seed(seed if seed is not None else int(torch.seed()))
 

@@ -18,9 +18,9 @@ import mujoco
 import numpy as np
 import rerun as rr
 
-from mol_torchrl.curriculum.command_space import CommandSpace
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.curriculum.pareto import fast_non_dominated_sort
+from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.viz.blueprint import default_blueprint
 from mol_torchrl.viz.robot import body_poses, geom_archetypes
 

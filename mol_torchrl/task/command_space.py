@@ -15,6 +15,14 @@ class CommandSpace:
     Args:
         low, high: bounds per dimension (``low < high`` everywhere, finite).
         names: one name per dimension.
+
+    Examples:
+        >>> from mol_torchrl.task import CommandSpace
+        >>> space = CommandSpace()
+        >>> space.grid(5).shape, space.num_octants
+        (torch.Size([125, 3]), 8)
+        >>> space.validate(torch.tensor([[0.5, -1.0, 0.0]]))
+        tensor([[ 0.5000, -1.0000,  0.0000]])
     """
 
     def __init__(

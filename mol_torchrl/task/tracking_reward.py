@@ -35,6 +35,17 @@ Where the angle is undefined:
   like perfect tracking of any other command);
 - a zero achieved velocity under a non-zero command is taken as orthogonal to it (angle pi / 2):
   neither aligned nor opposed.
+
+Examples:
+    >>> import torch
+    >>> from mol_torchrl.task import TrackingRewardConfig, reward_terms, tracking_reward
+    >>> c = v = torch.tensor([[0.5, 0.0, 0.2]])                      # perfect tracking...
+    >>> up, height, joint_vel = torch.tensor([[0.0, 0.0, 1.0]]), torch.tensor([[0.28]]), torch.zeros(1, 12)
+    >>> float(tracking_reward(c, v, up, height, joint_vel))          # ...upright at the nominal height
+    2.0
+    >>> terms = reward_terms(c, v, up, height, joint_vel, TrackingRewardConfig(kind="exp_kernel"))
+    >>> float(terms["kernel"]), float(terms["positive"])             # the RL reward's kernel, the fitness's part
+    (1.5, 2.0)
 """
 
 from __future__ import annotations

@@ -3,7 +3,9 @@ curriculum's current population, one command per env for a whole simulation.
 
 A generation is R rollouts of the same n commands (n envs, ``frames_per_batch = n x T`` with T
 the episode length: one simulation per env per rollout; each rollout starts from a fresh reset,
-and an env that falls restarts with its command). After the generation's last rollout, each
+whose commands come from the population handed to the task as its command source, a
+``FixedCommands``: an env that falls restarts with its command). After the
+generation's last rollout, each
 command's mean achieved velocity and mean positive reward over that rollout become its fitness
 (Algorithm 1, via :class:`ObjectiveSpace`) and go to ``curriculum.tell``; ``ask`` then gives the
 next generation.
@@ -28,8 +30,9 @@ from torchrl.envs import TransformedEnv
 
 from mol_torchrl.curriculum.base import Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
-from mol_torchrl.metrics import _velocity_command
-from mol_torchrl.transforms.tracking_reward import TrackingRewardConfig, positive_reward
+from mol_torchrl.task.commands import FixedCommands
+from mol_torchrl.task.tracking_reward import TrackingRewardConfig, positive_reward
+from mol_torchrl.task.velocity_command import velocity_command_of
 
 
 @dataclass
@@ -61,7 +64,7 @@ class CurriculumCollector:
     """Drives a TorchRL Collector generation by generation from a curriculum.
 
     Args:
-        env: a batched ``TransformedEnv`` holding a :class:`~mol_torchrl.transforms.VelocityCommand`;
+        env: a batched ``TransformedEnv`` holding a :class:`~mol_torchrl.task.VelocityCommand`;
             its batch size must equal the curriculum's population size.
         policy: the collection policy.
         curriculum: any :class:`Curriculum`.
@@ -71,6 +74,20 @@ class CurriculumCollector:
         total_rollouts: stop after this many rollouts (None: never).
         start_rollout: rollouts already done (when resuming at a generation boundary).
         collector_kwargs: passed to ``Collector`` (``exploration_type``, devices, ...).
+
+    Examples:
+        >>> from torchrl.envs import TransformedEnv
+        >>> from mol_torchrl.collectors import CurriculumCollector
+        >>> from mol_torchrl.curriculum import NSGA2Curriculum
+        >>> from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv
+        >>> from mol_torchrl.ppo import collection_policy, make_actor_critic
+        >>> from mol_torchrl.task import CommandSpace, VelocityCommand
+        >>> env = TransformedEnv(QuadrupedEnv(4, seed=0, episode_steps=20), VelocityCommand())
+        >>> actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM)
+        >>> collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), 4, seed=0),
+        ...                                 rollouts_per_generation=2, total_rollouts=2)
+        >>> [(r.batch.shape, r.generation, r.last_of_generation) for r in collector]
+        [(torch.Size([4, 20]), 0, False), (torch.Size([4, 20]), 0, True)]
     """
 
     def __init__(
@@ -87,8 +104,7 @@ class CurriculumCollector:
     ):
         if rollouts_per_generation < 1:
             raise ValueError(f"rollouts_per_generation={rollouts_per_generation}: expected at least 1.")
-        self.transform = _velocity_command(env)
-        self.transform.resample = "never"  # commands change only between generations, here
+        self.task = velocity_command_of(env)
         num_envs = env.batch_size.numel()
         if num_envs != curriculum.population_size:
             raise ValueError(
@@ -111,12 +127,14 @@ class CurriculumCollector:
 
     def __iter__(self) -> Iterator[Rollout]:
         batches = iter(self.collector)
+        first = True
         while self.total_rollouts is None or self.rollouts_done < self.total_rollouts:
             index = self.rollouts_done % self.rollouts_per_generation
             tick = time.perf_counter()
             population = self.curriculum.ask()
-            if index == 0 or self.transform.commands is None:
-                self.transform.set_commands(population["command"].reshape(*self.env.batch_size, -1))
+            if index == 0 or first:  # a generation's first rollout (or a resumed run's)
+                self.task.set_source(FixedCommands(population["command"]))
+                first = False
             asked = time.perf_counter()
             batch = next(batches)
             collected = time.perf_counter()
@@ -125,11 +143,15 @@ class CurriculumCollector:
             generation = self.curriculum.generation
             if index == self.rollouts_per_generation - 1:
                 measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space,
-                                           self.transform.reward_config)
+                                           self.task.reward_config)
                 fitness = population.clone().update(measured)
                 self.curriculum.tell(fitness)
             self.curriculum_seconds = (asked - tick) + (time.perf_counter() - collected)
             yield Rollout(batch, generation, index, population, fitness)
+
+    def resume_from(self, rollouts_done: int) -> None:
+        """Continue counting from ``rollouts_done`` (after restoring a checkpoint)."""
+        self.rollouts_done = rollouts_done
 
     def shutdown(self) -> None:
         self.collector.shutdown()

@@ -1,0 +1,152 @@
+"""A run's record cannot be corrupted: resume takes the run's own config and refuses changes,
+a corrupt checkpoint falls back to the previous one, a kill at any moment (20 of them, one test)
+loses nothing, and every refusal is one line on stderr with exit code 2."""
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from torchrl.checkpoint import CheckpointRotation
+
+ROOT = Path(__file__).resolve().parents[1]
+RECIPE = ROOT / "recipes" / "ppo_mol.py"
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import ppo_mol  # noqa: E402
+
+SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations",
+        "eval_curve", "curriculum_curve", "grid_distance_per_command")
+
+
+def smoke(out, *args):
+    return ppo_mol.main(["--preset", "smoke", "--out", str(out), *args])
+
+
+def refused(capsys, argv) -> str:
+    """Run the recipe's main on ``argv``: it must exit with code 2 and one line on stderr."""
+    with pytest.raises(SystemExit) as exit_info:
+        ppo_mol.main(argv)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+def test_resume_takes_the_runs_own_config_and_refuses_changes(tmp_path, capsys):
+    run = tmp_path / "run"
+    first = smoke(run, "--seed", "3")
+    capsys.readouterr()  # the run's own output
+    files = {p: p.read_bytes() for p in (run / "config.json", run / "metrics.json")}
+    err = refused(capsys, ["--out", str(run), "--resume", "--num-envs", "20", "--gamma", "0.9"])
+    assert "--num-envs 20 (the run has 8)" in err and "--gamma 0.9 (the run has 0.99)" in err
+    assert all(p.read_bytes() == content for p, content in files.items())  # nothing written
+    # the README's command: --out RUN --resume alone continues the run as it was configured
+    again = ppo_mol.main(["--out", str(run), "--resume"])
+    assert again["mean_reward_curve"] == first["mean_reward_curve"]
+    assert json.loads((run / "config.json").read_text())["num_envs"] == 8
+
+
+def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path):
+    longer = smoke(tmp_path / "longer", "--total-simulations", "64")
+    smoke(tmp_path / "extended")
+    extended = ppo_mol.main(["--out", str(tmp_path / "extended"), "--resume", "--total-simulations", "64"])
+    for key in SAME:
+        assert extended[key] == longer[key], key
+    rows = (tmp_path / "extended" / "logs" / "scalars" / "mean_reward.csv").read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows] == [8 * k for k in range(1, 9)]  # every rollout logged once
+
+
+def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
+    capsys.readouterr()
+    assert "holds no run" in refused(capsys, ["--out", str(tmp_path / "nothing"), "--resume"])
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "config.json").write_text(json.dumps(ppo_mol.CLI.given(["--preset", "smoke"])))
+    assert "holds no checkpoint" in refused(capsys, ["--out", str(tmp_path / "empty"), "--resume"])
+
+
+def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path):
+    reference = smoke(tmp_path / "reference", "--total-simulations", "64")
+    run = tmp_path / "run"
+    smoke(run)
+    rotation = CheckpointRotation(run / "checkpoints", keep_last=2)
+    latest, previous = rotation.checkpoints()[-1], rotation.checkpoints()[-2]
+    policy = next(p for p in latest.rglob("*") if p.is_file() and "policy" in str(p.relative_to(latest)))
+    policy.write_bytes(os.urandom(policy.stat().st_size))
+    with pytest.warns(UserWarning, match=f"checkpoint {latest.name} does not load .*trying {previous.name}"):
+        resumed = ppo_mol.main(["--out", str(run), "--resume", "--total-simulations", "64"])
+    for key in SAME:
+        assert resumed[key] == reference[key], key
+
+
+def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
+    """SIGKILL at random moments of a run's life (imports, training, checkpoint writes, the final
+    evaluation), then the same command again, resuming whenever a complete checkpoint exists: the
+    final metrics equal an uninterrupted run's. Kill times are drawn over one uninterrupted run's
+    wall time, so that they land across its whole life whatever this machine's speed."""
+    args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "64", "--seed", "5"]
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+
+    def launch(out, resume):
+        log = (out.parent / f"{out.name}.log").open("ab")
+        return subprocess.Popen([sys.executable, str(RECIPE), *args, "--out", str(out), *(["--resume"] * resume)],
+                                stdout=log, stderr=subprocess.STDOUT, env=env)
+
+    tick = time.perf_counter()
+    assert launch(tmp_path / "reference", False).wait(timeout=600) == 0
+    lifetime = time.perf_counter() - tick
+    reference = json.loads((tmp_path / "reference" / "metrics.json").read_text())
+
+    out, rng = tmp_path / "killed", random.Random(0)
+    kills = kills_after_a_checkpoint = 0
+    while not (out / "metrics.json").exists():
+        proc = launch(out, resume=CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None)
+        if kills < 20:
+            try:
+                proc.wait(timeout=rng.uniform(0.15, 1.0) * lifetime)
+            except subprocess.TimeoutExpired:
+                kills_after_a_checkpoint += CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None
+                proc.send_signal(signal.SIGKILL)
+                kills += 1
+        assert proc.wait(timeout=600) in (0, -signal.SIGKILL), (out.parent / "killed.log").read_text()[-2000:]
+    assert kills == 20 and kills_after_a_checkpoint >= 5
+    final = json.loads((out / "metrics.json").read_text())
+    for key in SAME:
+        assert final[key] == reference[key], key
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["--gamma", "1.5"], "--gamma 1.5: expected a discount in (0, 1]"),
+        (["--lr", "nan"], "--lr nan: expected a finite number > 0"),
+        (["--lr", "abc"], "--lr 'abc': expected a number"),
+        (["--control-period", "0.003"], "--control-period 0.003: expected a positive multiple"),
+        (["--lmbda", "0"], "--lmbda 0.0: expected a GAE lambda in (0, 1]"),
+        (["--init-std", "-1"], "--init-std -1.0: expected a finite number > 0"),
+        (["--clip", "inf"], "--clip inf: expected a finite number > 0"),
+        (["--minibatches", "100000"], "--minibatches 100000: expected between 1 and the samples of a rollout"),
+        (["--mutation", "1.5,0.6,0.4"], "--mutation '1.5,0.6,0.4': expected values in [0, 1]"),
+        (["--schedule-at", "0,50"], "expected one value per --schedule-at (2)"),
+        (["--schedule-at", "0,100,50"], "strictly increasing"),
+        (["--curriculum", "nsga2+faster"], "--curriculum 'nsga2+faster': expected one of"),
+        (["--threads", "-1"], "--threads -1: expected >= 0"),
+        (["--num-envs", "2.5"], "--num-envs '2.5': expected an integer"),
+    ],
+)
+def test_every_bad_value_is_a_one_line_refusal(tmp_path, capsys, args, message):
+    err = refused(capsys, ["--preset", "smoke", "--out", str(tmp_path / "run"), *args])
+    assert message in err
+    assert not (tmp_path / "run").exists()  # refused before anything is written
+
+
+def test_an_out_that_cannot_be_created_is_a_one_line_refusal(tmp_path, capsys):
+    blocker = tmp_path / "a_file"
+    blocker.write_text("")
+    assert "expected a directory, not a file" in refused(capsys, ["--preset", "smoke", "--out", str(blocker)])
+    assert "cannot write there" in refused(capsys, ["--preset", "smoke", "--out", str(blocker / "run")])
