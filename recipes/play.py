@@ -39,14 +39,16 @@ SWEEP = [[0.0, 0.0, 0.0]] + [[sx * 0.5, sy * 0.5, sz * 0.5] for sx in (-1, 1) fo
 
 def write_video(model, qpos: np.ndarray, path: Path, fps: int) -> str:
     """Render states [T, nq] with a tracking camera into an MP4; return what happened."""
-    import mujoco  # after mol_torchrl, which picks EGL on headless machines
+    import mujoco
+
+    from mol_torchrl.envs.render import offscreen_renderer  # headless: EGL whatever MuJoCo picked
 
     try:
         import av
     except ImportError:
         return "no MP4: PyAV is not installed (pip install av)"
     try:
-        renderer = mujoco.Renderer(model, 480, 640)
+        renderer = offscreen_renderer(model, 480, 640)
     except Exception as err:  # no OpenGL: no EGL, OSMesa or display
         return f"no MP4: MuJoCo's offscreen renderer is unavailable ({err})"
     data, camera = mujoco.MjData(model), mujoco.MjvCamera()

@@ -21,6 +21,7 @@ become fitness (Algorithm 1) for the curriculum.
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 import json
 import math
 import os
@@ -32,7 +33,7 @@ from pathlib import Path
 import torch
 from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
 from torchrl.envs import TransformedEnv
-from torchrl.record.loggers import CSVLogger
+from torchrl.record.loggers import Logger, get_logger
 from tqdm import tqdm
 
 from mol_torchrl.cli import ConfigCLI, Refusal, refuse
@@ -87,6 +88,7 @@ class Config:
     device: str = "cpu"  # where tensors live: networks, curriculum, transform (and the physics with warp)
     backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
     threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
+    logger: str = "csv"  # csv | tensorboard | wandb | mlflow (TorchRL's get_logger; WANDB_MODE=offline works offline)
     out: str = "runs/ppo_mol"
     resume: bool = False
     rerun: str = "off"
@@ -101,6 +103,8 @@ PRESETS = {
 }
 
 
+# the loggers of TorchRL's get_logger the recipe offers, and the package each needs
+LOGGERS = {"csv": "torchrl", "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
 # fields a resumed run may change: its budget (to extend it), the viewer, where it is
 CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out")
 
@@ -157,6 +161,9 @@ def validate(cfg: Config) -> None:
          "a device torch sees (no CUDA device here)"),
         ("device", cfg.backend == "cpu" or cfg.device.startswith(("cuda", "cpu")), "cuda or cpu with the warp backend"),
         ("rerun", _parses(parse_mode, cfg.rerun), "off, spawn, serve or save:PATH"),
+        ("logger", cfg.logger in LOGGERS, f"one of {list(LOGGERS)}"),
+        ("logger", cfg.logger not in LOGGERS or importlib.util.find_spec(LOGGERS[cfg.logger]) is not None,
+         f"a logger whose package is installed (pip install {LOGGERS.get(cfg.logger)}, or the loggers extra)"),
         ("out", not Path(cfg.out).is_file(), "a directory, not a file"),
     ]
     for name, ok, expected in checks:
@@ -237,6 +244,12 @@ class Progress:
         self.evals = json.loads(state.get("evals", "[]"))
 
 
+def make_logger(cfg: Config, out: Path) -> Logger:
+    """TorchRL's logger of ``cfg.logger`` writing under ``out/logs`` (CSV: ``logs/scalars/*.csv``)."""
+    options = {"wandb_kwargs": {"project": "mol_torchrl", "dir": str(out), "config": dataclasses.asdict(cfg)}}
+    return get_logger(cfg.logger, logger_name=str(out), experiment_name="logs", **options)
+
+
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
@@ -275,7 +288,7 @@ class Run:
     collector: CurriculumCollector
     checkpoint: Checkpoint
     rotation: CheckpointRotation
-    logger: CSVLogger
+    logger: Logger
     stream: RerunStream
     progress: Progress
     rollouts_total: int
@@ -301,7 +314,7 @@ def build(cfg: Config) -> Run:
     optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr, fused=torch.device(cfg.device).type == "cpu")
     rollouts_total = math.ceil(cfg.total_simulations / n)
     progress = Progress()
-    logger = CSVLogger(exp_name="logs", log_dir=str(out))
+    logger = make_logger(cfg, out)
     collector = CurriculumCollector(env, policy, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
                                     total_rollouts=rollouts_total)
     # the evaluation env: its own reset noise; the deterministic policy draws nothing, so
@@ -309,7 +322,8 @@ def build(cfg: Config) -> Run:
     eval_env = make_env(cfg, len(command_grid(space)), seed=20_000 + cfg.seed)
     checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
                             collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
-                            eval_rng=EnvRNG(eval_env.base_env), progress=progress, logger=logger)
+                            eval_rng=EnvRNG(eval_env.base_env), progress=progress,
+                            **({"logger": logger} if cfg.logger == "csv" else {}))  # csv: its counters
     update = PPOUpdate(loss_module, advantage, optim, epochs=cfg.updates_per_rollout, minibatches=cfg.minibatches,
                        max_grad_norm=cfg.max_grad_norm, compile=cfg.compile,
                        threads=cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
@@ -404,7 +418,7 @@ def final_metrics(run: Run, timer: Timer) -> dict:
         "time_share": timer.shares(),
         "unstable_resets": run.env.base_env.unstable_total,
     }
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    write_atomically(out / "metrics.json", json.dumps(metrics, indent=2))  # its presence means "finished"
     title = f"{cfg.curriculum} / {cfg.scenario}"
     plot_reward_curve(rewards, run.curriculum.population_size, out / "reward_curve.png", title=title)
     plot_eval_curve(run.progress.evals, metrics["standing_still_distance"], out / "eval_curve.png", title=title)
@@ -430,10 +444,18 @@ def restore(run: Run) -> None:
                           stacklevel=2)
             continue
         run.collector.resume_from(run.progress.rollouts)
-        truncate_logs(run.out / "logs", last_step=run.progress.rollouts * run.curriculum.population_size)
+        if run.cfg.logger == "csv":
+            truncate_logs(run.out / "logs", last_step=run.progress.rollouts * run.curriculum.population_size)
         print(f"resumed from {path} at rollout {run.progress.rollouts}/{run.rollouts_total}")
         return
     refuse("ppo_mol.py", f"--resume: none of {run.out}'s checkpoints loads ({', '.join(p.name for p in saved)}).")
+
+
+def write_atomically(path: Path, text: str) -> None:
+    """Write ``path`` whole or not at all: a kill mid-write leaves the old file (or none)."""
+    partial = path.with_name(f".{path.name}.partial")
+    partial.write_text(text)
+    os.replace(partial, path)
 
 
 def truncate_logs(log_dir: Path, last_step: int) -> None:
@@ -443,7 +465,7 @@ def truncate_logs(log_dir: Path, last_step: int) -> None:
         rows = path.read_text().splitlines()
         kept = [row for row in rows if int(float(row.split(",", 1)[0])) <= last_step]
         if len(kept) != len(rows):
-            path.write_text("".join(f"{row}\n" for row in kept))
+            write_atomically(path, "".join(f"{row}\n" for row in kept))
 
 
 def has_checkpoint(out: Path) -> bool:
@@ -459,7 +481,7 @@ def prepare_out(cfg: Config) -> Path:
         refuse("ppo_mol.py", f"{out} already holds a run; pass --resume to continue it or choose another --out.")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        (out / "config.json").write_text(json.dumps(dataclasses.asdict(cfg), indent=2))
+        write_atomically(out / "config.json", json.dumps(dataclasses.asdict(cfg), indent=2))
     except OSError as err:
         refuse("ppo_mol.py", f"--out {cfg.out!r}: cannot write there ({err.strerror or err}).")
     return out
@@ -491,6 +513,8 @@ def main(argv: list[str] | None = None) -> dict:
     progress, n = run.progress, run.curriculum.population_size
     if cfg.resume:
         restore(run)
+    elif cfg.logger == "csv":
+        truncate_logs(run.out / "logs", last_step=0)  # a fresh start: nothing of an attempt that left no checkpoint
 
     # ---- training: one rollout of every env per iteration, PPO after each, evaluation every k generations
     bar = tqdm(total=run.rollouts_total * n, initial=progress.rollouts * n, unit="sim",
@@ -535,6 +559,7 @@ def main(argv: list[str] | None = None) -> dict:
     bar.close()
     run.collector.shutdown()
     run.stream.close()
+    run.logger.close()  # wandb: finish the run, so that its file holds every row
 
     metrics = final_metrics(run, timer)
     print(f"\n{'metric':28s} value")

@@ -1,9 +1,10 @@
 """The four curricula behind one interface: ask/tell, checkpoints, errors, and each algorithm's rules."""
 
-import math
-
+import numpy as np
 import pytest
 import torch
+from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum import (
@@ -13,7 +14,6 @@ from mol_torchrl.curriculum import (
     MOEADCurriculum,
     NSGA2Curriculum,
     ObjectiveSpace,
-    RandomCurriculum,
     Schedule,
     binary_tournament,
     das_dennis,
@@ -259,10 +259,93 @@ def test_adr_needs_its_performance():
         c.tell(pop)
 
 
-def test_random_and_adr_population_is_nsga2_survival_of_the_archive():
-    c = run(RandomCurriculum(CommandSpace(), 20, seed=0), 5)
-    assert len(c.archive) == 100
+def test_adr_bounds_follow_the_rule_by_hand():
+    """After every tell, ADR's ranges equal a hand model of the rule: each boundary result goes to
+    its bound's buffer; when it holds m results, their mean >= t_high moves the bound outwards by
+    delta (never past the space), <= t_low inwards by delta (never inside the initial range),
+    anything between leaves it; the buffer empties. Boundary commands sit on the current bound."""
+    m, delta, t_low, t_high, half = 4, 0.25, 0.6, 1.2, 0.2
+    c = ADRCurriculum(CommandSpace(), 12, buffer_size=m, delta=delta, t_low=t_low, t_high=t_high,
+                      initial_half_width=half, seed=0)
+    low, high = [-half] * 3, [half] * 3
+    buffers = {(k, s): [] for k in range(3) for s in (0, 1)}
+    events = set()
+    g = torch.Generator().manual_seed(1)
+    for generation in range(60):
+        pop = c.ask()
+        command, dims, sides = pop["command"], pop["boundary_dim"].tolist(), pop["boundary_side"].tolist()
+        assert (command >= torch.tensor(low) - 1e-6).all() and (command <= torch.tensor(high) + 1e-6).all()
+        for i, (k, s) in enumerate(zip(dims, sides)):  # a boundary command: on its bound, as it stood at ask
+            if k >= 0:
+                assert float(command[i, k]) == pytest.approx(high[k] if s == 1 else low[k], abs=1e-6)
+        # eighths, exact in float32: good (>= 1.375), then bad (<= 0.5), then anything in [0, 2]
+        lo, hi = (11, 17) if generation < 20 else (0, 5) if generation < 40 else (0, 17)
+        performance = torch.randint(lo, hi, (12,), generator=g) / 8
+        pop["positive"], pop["objectives"] = performance, torch.zeros(12, 4)
+        c.tell(pop)
+        for i, (k, s) in enumerate(zip(dims, sides)):
+            if k < 0:
+                continue
+            buffers[k, s].append(float(performance[i]))
+            if len(buffers[k, s]) < m:
+                continue
+            mean = sum(buffers[k, s]) / m
+            buffers[k, s] = []
+            bounds = high if s == 1 else low
+            outwards = 1.0 if s == 1 else -1.0
+            if mean >= t_high:
+                moved = bounds[k] + outwards * delta
+                events.add("widen" if abs(moved) <= 1.0 else "widen, capped at the space")
+                bounds[k] = outwards * min(abs(moved), 1.0)
+            elif mean <= t_low:
+                moved = bounds[k] - outwards * delta
+                events.add("narrow" if abs(moved) >= half else "narrow, capped at the initial range")
+                bounds[k] = outwards * max(abs(moved), half)
+            else:
+                events.add("hold")
+        assert c.high.tolist() == pytest.approx(high, abs=1e-6), generation
+        assert c.low.tolist() == pytest.approx(low, abs=1e-6), generation
+    assert events == {"widen", "widen, capped at the space", "narrow", "narrow, capped at the initial range", "hold"}
+
+
+def population_with_fronts(name):
+    """Random or ADR after 5 generations told integer-rounded objectives that fall into many fronts."""
+    c = CURRICULA[name](CommandSpace(), 20, seed=0)
+    g = torch.Generator().manual_seed(0)
+    for _ in range(5):
+        pop = measure(c.ask())
+        pop["objectives"] = (torch.randint(0, 8, (20, 1), generator=g) + 3 * torch.rand(20, 4, generator=g)).round()
+        c.tell(pop)
+    return c
+
+
+@pytest.mark.parametrize("name", ["random", "adr"])
+def test_random_and_adr_population_is_nsga2_survival_of_the_archive(name):
+    """Random's and ADR's population is NSGA-II survival of every command told, against pymoo (which
+    minimises: the objectives negated): each member's rank is pymoo's front index in the archive,
+    whole fronts are kept in order, and the front that is split keeps its most crowded points
+    (pymoo's crowding distance, which each member's crowding equals)."""
+    c = population_with_fronts(name)
+    archive = c.archive.data
+    assert archive.shape == (100,)
+    f = archive["objectives"].double().numpy()
+    fronts, ranks = NonDominatedSorting().do(-f, return_rank=True)
+    assert len(fronts) >= 4 and sum(len(front) for front in fronts[:2]) < 20  # survival has to choose
+    crowding = np.empty(100)
+    for front in fronts:
+        crowding[front] = calc_crowding_distance(-f[front]) if len(front) > 2 else np.inf
+
     pop = c.population()
-    assert pop.shape == (20,) and (pop["rank"] <= pop["rank"].max()).all()
+    assert pop.shape == (20,)
+    matches = (pop["command"][:, None] == archive["command"][None]).all(-1)  # [20, 100]
+    assert (matches.sum(1) == 1).all()  # every member is one archived command
+    kept = matches.int().argmax(1).numpy()
+    assert len(set(kept.tolist())) == 20
+    assert torch.equal(pop["objectives"], archive["objectives"][kept])
+    assert pop["rank"].tolist() == ranks[kept].tolist()
+    np.testing.assert_allclose(pop["crowding"].double().numpy(), crowding[kept], rtol=1e-6)
+    split = int(ranks[kept].max())
+    assert set(np.flatnonzero(ranks < split).tolist()) <= set(kept.tolist())  # the better fronts, whole
+    dropped = np.setdiff1d(fronts[split], kept)
+    assert len(dropped) > 0 and crowding[kept][ranks[kept] == split].min() >= crowding[dropped].max()
     assert torch.equal(c.population()["command"], pop["command"])  # looking changes nothing
-    assert math.isfinite(float(pop["objectives"].sum()))

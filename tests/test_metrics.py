@@ -2,7 +2,9 @@
 
 import pytest
 import torch
+from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import step_mdp
 
 from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedEnv
@@ -51,11 +53,36 @@ def test_standing_policy_on_the_grid_gives_the_standing_still_distance():
 
 
 def test_evaluate_counts_zero_velocity_after_a_fall():
-    env = TransformedEnv(QuadrupedEnv(2, seed=0, episode_steps=40), VelocityCommand())
+    """The documented rule: an episode that ends early adds its velocities up to and including the
+    falling step, and nothing after, divided by the full episode length. The expected value comes
+    from a step-by-step rollout of our own on a twin env (same seed, same commands)."""
+    steps, commands = 40, torch.tensor([[0.5, 0.0, 0.0], [0.0, 0.0, 0.0]])
 
-    def push_then_fall(td):  # walks "perfectly" by teleporting its velocity? no: flail to fall fast
-        return td.set("action", torch.ones(*td.batch_size, 12))
+    def flail_or_stand(td):  # env 0 flails (full actions: it falls), env 1 stands still (it does not)
+        action = torch.zeros(*td.batch_size, 12)
+        action[0] = 1.0
+        return td.set("action", action)
 
-    result = evaluate(push_then_fall, env, torch.tensor([[0.5, 0.0, 0.0], [0.0, 0.0, 0.0]]))
-    assert result["fell"].all()
-    assert (result["distance"] >= 0).all()
+    make = lambda: TransformedEnv(QuadrupedEnv(2, seed=0, episode_steps=steps), VelocityCommand())  # noqa: E731
+    result = evaluate(flail_or_stand, make(), commands)
+
+    twin = make()
+    td = twin.reset(TensorDict(command=commands.clone(), batch_size=[2]))
+    velocity, done, terminated = [], [], []
+    for _ in range(steps):  # no reset after a fall, as evaluate's rollout
+        td = twin.step(flail_or_stand(td))
+        velocity.append(td["next", "velocity"].clone())
+        done.append(td["next", "done"].reshape(2).clone())
+        terminated.append(td["next", "terminated"].reshape(2).clone())
+        td = step_mdp(td)
+    velocity, done, terminated = torch.stack(velocity, 1), torch.stack(done, 1), torch.stack(terminated, 1)
+    fall = int(done[0].nonzero()[0])  # the first step env 0's episode ended at: a fall, well before the end
+    assert terminated[0, fall] and fall < steps - 1
+    assert not terminated[1].any() and done[1].nonzero().flatten().tolist() == [steps - 1]  # env 1: truncated
+    expected = torch.stack([velocity[0, : fall + 1].sum(0) / steps, velocity[1].sum(0) / steps])
+    # the steps after the fall moved the robot: counting them would give another mean
+    assert velocity[0, fall + 1 :].sum(0).abs().max() > 1e-3
+
+    assert result["fell"].reshape(-1).tolist() == [True, False]
+    torch.testing.assert_close(result["velocity"], expected, atol=1e-5, rtol=0)
+    torch.testing.assert_close(result["distance"], (expected - commands).norm(dim=-1), atol=1e-5, rtol=0)

@@ -1,8 +1,10 @@
 """recipes/ppo_mol.py end to end: smoke runs of every curriculum and scenario, outputs, bad
 configs, and a run killed with SIGKILL mid-generation that resumes to the same result."""
 
+import dataclasses
 import json
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -10,10 +12,12 @@ import time
 from pathlib import Path
 
 import pytest
+from torchrl.checkpoint import CheckpointRotation
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "recipes"))
 
+import compare  # noqa: E402
 import ppo_mol  # noqa: E402
 
 
@@ -72,6 +76,55 @@ def test_the_final_policy_is_checkpointed(tmp_path):
     smoke(tmp_path, "--total-simulations", "56")
     steps = sorted(int(p.name.split("-")[-1]) for p in (tmp_path / "checkpoints").iterdir())
     assert steps[-1] == 7 and 6 in steps
+
+
+def compare_trial_flags(preset, shrink=("--total-simulations",)):
+    """The recipe flags compare.py gives every trial of ``preset``, less those in ``shrink`` (with their value)."""
+    args, kept = shlex.split(compare.PRESETS[preset]["trial_args"]), []
+    while args:
+        flag = args.pop(0)
+        if flag in shrink:
+            args.pop(0)
+        else:
+            kept.append(flag)
+    return kept
+
+
+@pytest.mark.parametrize(
+    "flags",
+    [
+        ["--advantage", "nstep"],
+        ["--std", "fixed"],
+        ["--reward", "paper"],
+        ["--fall-penalty", "5"],
+        ["--reward-scale", "0.02"],
+        ["--critic-loss", "l2"],
+        # cpu-small's trials at smoke scale: its --total-simulations 3000 dropped (smoke's 48 kept); its
+        # --lr-drop-at 2000 and --schedule-at 0,3,6 kept (past smoke's budget, they cost nothing)
+        compare_trial_flags("cpu-small"),
+        # quick's trials (--preset quick, 20 000 simulations, shrunk to --preset smoke): their --threads 1
+        compare_trial_flags("quick"),
+    ],
+    ids=["nstep", "std-fixed", "reward-paper", "fall-penalty", "reward-scale", "critic-l2", "compare-cpu-small",
+         "compare-quick"],
+)
+def test_smoke_with_each_flag(tmp_path, flags):
+    """Each flag lands in config.json (as its field's type, and unlike smoke's own value), and the run
+    completes: metrics.json, the plots and a checkpoint, smoke's 48 simulations."""
+    pairs = dict(zip(flags[::2], flags[1::2]))
+    assert len(pairs) * 2 == len(flags) and pairs
+    smoke_config = dataclasses.asdict(ppo_mol.parse_config(["--preset", "smoke"]))
+    metrics = smoke(tmp_path, *flags)
+    config = json.loads((tmp_path / "config.json").read_text())
+    for flag, value in pairs.items():
+        key = flag[2:].replace("-", "_")
+        expected = type(smoke_config[key])(value)  # "5" -> 5.0 for a float field
+        assert config[key] == expected != smoke_config[key], flag
+    assert config["preset"] == "smoke" and config["total_simulations"] == 48
+    saved = json.loads((tmp_path / "metrics.json").read_text())
+    assert saved["simulations"] == metrics["simulations"] == 48 and len(saved["mean_reward_curve"]) == 6
+    assert (tmp_path / "population.png").is_file()
+    assert CheckpointRotation(tmp_path / "checkpoints", keep_last=2).latest() is not None
 
 
 @pytest.mark.parametrize("scenario", ["limited", "back", "run"])
@@ -134,14 +187,16 @@ def test_killed_run_resumes_to_the_same_result(tmp_path):
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
     proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     deadline = time.time() + 120
-    checkpoints = killed / "checkpoints"
-    while not (checkpoints.is_dir() and any(checkpoints.iterdir())):  # wait for the first generation's checkpoint
+    saved = CheckpointRotation(killed / "checkpoints", keep_last=2)  # TorchRL's view: complete checkpoints only
+    while not saved.checkpoints():  # wait for the first generation's checkpoint
         if proc.poll() is not None or time.time() > deadline:
             break
         time.sleep(0.01)
+    checkpointed = bool(saved.checkpoints())
     time.sleep(0.2)  # into the next generation
     proc.send_signal(signal.SIGKILL)
     proc.wait()
+    assert checkpointed, "no checkpoint within 120 s: the kill tested no resume"
     assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
     assert not (killed / "metrics.json").exists()
 

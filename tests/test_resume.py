@@ -12,6 +12,8 @@ import time
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from torchrl.checkpoint import CheckpointRotation
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -87,9 +89,11 @@ def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path):
 def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
     """SIGKILL at random moments of a run's life (imports, training, checkpoint writes, the final
     evaluation), then the same command again, resuming whenever a complete checkpoint exists: the
-    final metrics equal an uninterrupted run's. Kill times are drawn over one uninterrupted run's
-    wall time, so that they land across its whole life whatever this machine's speed."""
-    args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "64", "--seed", "5"]
+    final metrics equal an uninterrupted run's. Kill times are drawn around the time an
+    uninterrupted run takes to write its first checkpoint (startup and a generation), so that they
+    land before, during and after checkpoint writes whatever this machine's speed, and most
+    attempts end killed before the run could finish."""
+    args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--seed", "5"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
     def launch(out, resume):
@@ -97,27 +101,41 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
         return subprocess.Popen([sys.executable, str(RECIPE), *args, "--out", str(out), *(["--resume"] * resume)],
                                 stdout=log, stderr=subprocess.STDOUT, env=env)
 
-    tick = time.perf_counter()
-    assert launch(tmp_path / "reference", False).wait(timeout=600) == 0
-    lifetime = time.perf_counter() - tick
+    tick, first = time.perf_counter(), None
+    proc = launch(tmp_path / "reference", False)
+    while proc.poll() is None:
+        if first is None and CheckpointRotation(tmp_path / "reference" / "checkpoints", keep_last=2).latest():
+            first = time.perf_counter() - tick
+        time.sleep(0.02)
+    assert proc.returncode == 0 and first is not None
     reference = json.loads((tmp_path / "reference" / "metrics.json").read_text())
 
-    out, rng = tmp_path / "killed", random.Random(0)
+    def same_as_reference(out):
+        final = json.loads((out / "metrics.json").read_text())
+        for key in SAME:
+            assert final[key] == reference[key], (out.name, key)
+
+    # a run that finishes before its 20th kill (this machine faster than the reference's start) is
+    # checked like the last one, and a fresh run takes the remaining kills
+    rng, runs = random.Random(0), 0
     kills = kills_after_a_checkpoint = 0
-    while not (out / "metrics.json").exists():
+    out = tmp_path / "killed-0"
+    while kills < 20 or not (out / "metrics.json").exists():
+        if (out / "metrics.json").exists():
+            same_as_reference(out)
+            runs += 1
+            out = tmp_path / f"killed-{runs}"
         proc = launch(out, resume=CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None)
         if kills < 20:
             try:
-                proc.wait(timeout=rng.uniform(0.15, 1.0) * lifetime)
+                proc.wait(timeout=rng.uniform(0.2, 1.2) * first)
             except subprocess.TimeoutExpired:
                 kills_after_a_checkpoint += CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None
                 proc.send_signal(signal.SIGKILL)
                 kills += 1
-        assert proc.wait(timeout=600) in (0, -signal.SIGKILL), (out.parent / "killed.log").read_text()[-2000:]
+        assert proc.wait(timeout=600) in (0, -signal.SIGKILL), (out.parent / f"{out.name}.log").read_text()[-2000:]
     assert kills == 20 and kills_after_a_checkpoint >= 5
-    final = json.loads((out / "metrics.json").read_text())
-    for key in SAME:
-        assert final[key] == reference[key], key
+    same_as_reference(out)
 
 
 @pytest.mark.parametrize(
@@ -150,3 +168,63 @@ def test_an_out_that_cannot_be_created_is_a_one_line_refusal(tmp_path, capsys):
     blocker.write_text("")
     assert "expected a directory, not a file" in refused(capsys, ["--preset", "smoke", "--out", str(blocker)])
     assert "cannot write there" in refused(capsys, ["--preset", "smoke", "--out", str(blocker / "run")])
+
+
+FIELD_VALUES = {  # valid and invalid values of every field a user sets; small enough to run in seconds
+    "curriculum": ["nsga2", "moead", "adr", "random", "nsga2+magnitude", "cmaes", "", "random+immigrants"],
+    "scenario": ["nominal", "limited", "back", "run", "uphill"],
+    "seed": [0, 1, -3],
+    "num_envs": [-1, 0, 1, 3, 8],
+    "total_simulations": [-5, 0, 1, 8, 24],
+    "rollouts_per_generation": [-1, 0, 1, 2],
+    "updates_per_rollout": [0, 1, 2],
+    "minibatches": [0, 1, 3, 10_000_000],
+    "episode_steps": [-1, 0, 1, 2, 10],
+    "control_period": [0.02, 0.1, 0.0, -0.02, 0.003, float("nan")],
+    "std": ["learned", "fixed", "wide"],
+    "init_std": [0.5, 0.0, -1.0, float("inf")],
+    "lr": [3e-4, 0.0, -1.0, float("nan")],
+    "lr_late": [1e-4, 0.0],
+    "lr_drop_at": [-1, 0, 16],
+    "gamma": [0.99, 1.0, 1.5, 0.0, -0.5],
+    "lmbda": [0.95, 1.0, 0.0, 2.0],
+    "clip": [0.2, 0.0, float("inf")],
+    "advantage": ["gae", "nstep", "td"],
+    "nstep": [0, 1, 4],
+    "entropy_coeff": [0.0, 0.01, -0.1],
+    "reward_scale": [1.0, 0.0, 0.02],
+    "critic_loss": ["smooth_l1", "l2", "huber"],
+    "reward": ["exp_kernel", "paper", "sparse"],
+    "fall_penalty": [0.0, 5.0, -1.0],
+    "crossover": ["0.5,0.3,0.0", "0.5", "a,b,c", "1.5,0.3,0.0"],
+    "mutation": ["0.8,0.6,0.4", "nan,0.6,0.4"],
+    "strength": ["0.1,0.05,0.01", "-0.1,0.05,0.01"],
+    "schedule_at": ["0,50,100", "0,1,2", "1,50,100", "0,0.5,1"],
+    "max_grad_norm": [1.0, 0.0],
+    "eval_every": [-1, 0, 1, 2],
+    "threads": [-1, 0, 1],
+    "backend": ["cpu", "gpu"],
+    "device": ["cpu", "cuda", "tpu"],
+    "rerun": ["off", "save:", "spawnit"],
+}
+
+
+@given(choice=st.fixed_dictionaries({k: st.sampled_from(v) for k, v in FIELD_VALUES.items()}),
+       fields=st.sets(st.sampled_from(sorted(FIELD_VALUES)), min_size=1, max_size=6))
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_every_config_either_runs_or_is_a_one_line_refusal(tmp_path_factory, capsys, choice, fields):
+    """Any combination of the CLI's fields, valid or not: the smoke run completes, or the recipe
+    exits with code 2 and one line on stderr. Never a traceback."""
+    out = tmp_path_factory.mktemp("run")
+    argv = ["--preset", "smoke", "--out", str(out / "run"), "--no-compile"]
+    for name in sorted(fields):
+        argv += [f"--{name.replace('_', '-')}", str(choice[name])]
+    capsys.readouterr()
+    try:
+        metrics = ppo_mol.main(argv)
+    except SystemExit as exit_info:
+        err = capsys.readouterr().err.strip()
+        assert exit_info.code == 2, (argv, err)
+        assert len(err.splitlines()) == 1 and err.startswith("ppo_mol.py: error: "), (argv, err)
+        return
+    assert metrics["simulations"] > 0 and (out / "run" / "metrics.json").is_file(), argv

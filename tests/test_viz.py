@@ -3,10 +3,12 @@
 import numpy as np
 import pytest
 import torch
+from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from rerun.chunk import RrdReader
+from tensordict import TensorDict
 from torchrl.envs import Compose, TransformedEnv
 
-from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, fast_non_dominated_sort
+from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace
 from mol_torchrl.envs import QuadrupedEnv
 from mol_torchrl.task import VelocityCommand
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode, rank_colors
@@ -133,5 +135,29 @@ def test_recipe_streams_to_a_file(tmp_path):
     assert len(column(data["/command_space/population"], "Points3D:positions")) == 3  # 3 generations
     assert any(p.startswith("/training/loss/") for p in data)
     assert any(p.startswith("/gait/velocity/env1/") for p in data)
-    ranks_seen = fast_non_dominated_sort  # imported to keep the dependency visible
-    assert ranks_seen is not None
+
+
+def packed(rgb):
+    """Rerun's packed RGBA integers of [n, 3] colours (opaque)."""
+    return [(int(r) << 24) | (int(g) << 16) | (int(b) << 8) | 255 for r, g, b in rgb]
+
+
+def test_unranked_points_are_coloured_by_their_pareto_front(tmp_path):
+    """A population without ranks, and the told fitness, are coloured by the Pareto fronts of their
+    objectives (maximised): the ranks pymoo's non-dominated sorting gives the negated objectives."""
+    path = tmp_path / "fronts.rrd"
+    stream = RerunStream(f"save:{path}")
+    g = torch.Generator().manual_seed(0)
+    population = TensorDict(command=torch.rand(20, 3, generator=g) * 2 - 1,
+                            objectives=torch.randint(0, 3, (20, 4), generator=g).float(), batch_size=[20])
+    fitness = TensorDict(command=population["command"], velocity=0.5 * population["command"],
+                         objectives=torch.randint(0, 3, (20, 4), generator=g).float(), batch_size=[20])
+    stream.log_generation(0, population, fitness=fitness)
+    stream.close()
+    data = read(path)
+    for entity, objectives in (("/command_space/population", population["objectives"]),
+                               ("/objective_space/achieved", fitness["objectives"])):
+        _, ranks = NonDominatedSorting().do(-objectives.numpy(), return_rank=True)  # pymoo minimises
+        assert len(set(ranks.tolist())) >= 3  # several fronts, so that a wrong ranking shows
+        colors = column(data[entity], "Points3D:colors")
+        assert colors == [packed(rank_colors(ranks))], entity

@@ -53,11 +53,18 @@ class Rollout:
 def rollout_fitness(
     batch: TensorDictBase, objective_space: ObjectiveSpace, reward: TrackingRewardConfig
 ) -> dict[str, torch.Tensor]:
-    """Per env of a [n, T] batch: mean achieved velocity, mean positive reward, objectives."""
+    """Per env of a [n, T] batch: mean achieved velocity, mean positive reward, objectives, and
+    ``invalid``: the envs whose measurement was not finite (a diverging simulation the simulator
+    did not catch), scored as a command that achieved nothing (zero velocity, zero reward), so that
+    nothing invalid reaches the curriculum."""
     step_velocity = batch["next", "velocity"]
     velocity = step_velocity.mean(-2)
     positive = positive_reward(batch["command"], step_velocity, reward).mean(-2).squeeze(-1)
-    return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive)}
+    invalid = ~(torch.isfinite(velocity).all(-1) & torch.isfinite(positive))
+    velocity = torch.where(invalid[:, None], torch.zeros_like(velocity), velocity)
+    positive = torch.where(invalid, torch.zeros_like(positive), positive)
+    return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive),
+            "invalid": invalid}
 
 
 class CurriculumCollector:
@@ -117,6 +124,7 @@ class CurriculumCollector:
         self.total_rollouts = total_rollouts
         self.rollouts_done = start_rollout
         self.curriculum_seconds = 0.0  # time in ask/tell and fitness during the last iteration
+        self.invalid_fitness = 0  # commands whose measurement was not finite, scored as achieving nothing
         steps = env.base_env.episode_steps
         collector_kwargs.setdefault("track_traj_ids", False)  # nothing reads them; a copy per step saved
         self.collector = Collector(
@@ -144,6 +152,7 @@ class CurriculumCollector:
             if index == self.rollouts_per_generation - 1:
                 measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space,
                                            self.task.reward_config)
+                self.invalid_fitness += int(measured["invalid"].sum())
                 fitness = population.clone().update(measured)
                 self.curriculum.tell(fitness)
             self.curriculum_seconds = (asked - tick) + (time.perf_counter() - collected)

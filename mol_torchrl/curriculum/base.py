@@ -131,6 +131,8 @@ class Curriculum(abc.ABC):
     # ---------------------------------------------------------------- checkpointing
     def state_dict(self) -> dict:
         return {
+            "algorithm": type(self).__name__,
+            "population_size": self.population_size,
             "generation": self.generation,
             "generator": self.generator.get_state(),
             "asked": None if self._asked is None else self._asked.cpu().to_dict(),
@@ -139,6 +141,11 @@ class Curriculum(abc.ABC):
         }
 
     def load_state_dict(self, state: dict) -> None:
+        """Restore a :meth:`state_dict` of this algorithm at this population size (refused otherwise)."""
+        for key, mine in (("algorithm", type(self).__name__), ("population_size", self.population_size)):
+            theirs = state.get(key, mine)  # absent in checkpoints written before these were kept
+            if theirs != mine:
+                raise ValueError(f"the state is of {key} {theirs!r}; this curriculum has {mine!r}.")
         self.generation = int(state["generation"])
         self.generator.set_state(state["generator"])
         asked = state["asked"]

@@ -78,7 +78,7 @@ FEATURE_SENSORS = (
 BASE_SITE = "mol_base"
 
 
-def _add_feature_sensors(spec: mujoco.MjSpec, base_body: int, joint_names: Sequence[str]) -> None:
+def add_feature_sensors(spec: mujoco.MjSpec, base_body: int, joint_names: Sequence[str]) -> None:
     """Append ``FEATURE_SENSORS`` to ``spec``, on a new site at the origin of body ``base_body``."""
     spec.bodies[base_body].add_site(name=BASE_SITE)
     sensor, obj = mujoco.mjtSensor, mujoco.mjtObj
@@ -139,7 +139,7 @@ def load_quadruped(
     actuator_names = tuple(actuator_names or joint_names)
     _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")  # every name resolves, before the spec uses them
     sensors_before = mj.nsensordata
-    _add_feature_sensors(spec, int(mj.jnt_bodyid[0]), joint_names)
+    add_feature_sensors(spec, int(mj.jnt_bodyid[0]), joint_names)
     mj = spec.compile()
     joints = _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")
     acts = _ids(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_names, "actuator")

@@ -127,8 +127,10 @@ class QuadrupedGymEnv(gymnasium.Env):
             return None
         import mujoco
 
+        from mol_torchrl.envs.render import offscreen_renderer  # headless: EGL whatever MuJoCo picked
+
         if self._renderer is None:
-            self._renderer = mujoco.Renderer(self.model.mj, 240, 320)
+            self._renderer = offscreen_renderer(self.model.mj, 240, 320)
         data = self.sim.batch.get_data(0)
         mujoco.mj_forward(self.model.mj, data)
         self._renderer.update_scene(data)

@@ -1,0 +1,147 @@
+"""PPO pieces against hand computations and TorchRL's own modules: the n-step return, the running
+normaliser, the fixed exploration std, and the one-module collection policy."""
+
+import numpy as np
+import pytest
+import torch
+from tensordict import TensorDict
+from tensordict.nn import TensorDictModule
+from torchrl.data import Bounded
+from torchrl.envs import ExplorationType, set_exploration_type
+
+from mol_torchrl.ppo import FixedNormalScale, NStepAdvantage, RunningNorm, collection_policy, make_actor_critic
+
+
+class ValueInObservation(torch.nn.Module):
+    """A critic we control: a state's value is written in its observation's first feature."""
+
+    def forward(self, observation, command):
+        return observation[..., :1].clone()
+
+
+def tiny_batch():
+    """[2 envs, 6 steps]. Env 0 terminates at step 1 (its next state, worth 1000, must not count)
+    and runs to the end of the batch; env 1 is truncated at step 1 (bootstrapped from its next
+    state's value, 70) and terminates at the last step."""
+    reward = torch.tensor([[1.0, 2, 3, 4, 5, 6], [6.0, 7, 8, 9, 11, 12]])
+    next_value = torch.tensor([[10.0, 1000, 30, 40, 50, 60], [60.0, 70, 80, 90, 110, 120]])
+    value = torch.tensor([[100.0, 101, 102, 103, 104, 105], [110.0, 111, 112, 113, 114, 115]])
+    terminated = torch.zeros(2, 6, dtype=torch.bool)
+    terminated[0, 1] = terminated[1, 5] = True
+    truncated = torch.zeros(2, 6, dtype=torch.bool)
+    truncated[1, 1] = True
+    command = torch.zeros(2, 6, 3)
+    return TensorDict(
+        observation=value[..., None],
+        command=command,
+        next=TensorDict(observation=next_value[..., None], command=command, reward=reward[..., None],
+                        terminated=terminated[..., None], truncated=truncated[..., None],
+                        done=(terminated | truncated)[..., None], batch_size=[2, 6]),
+        batch_size=[2, 6],
+    )
+
+
+def test_nstep_value_target_by_hand():
+    """G_t = r_t + g r_{t+1} + g^2 r_{t+2} + g^3 V(s'_{t+2}) (n = 3, g = 0.5), cut at a termination
+    (no bootstrap), at a truncation (bootstrap from that step's next state) and at the end of the
+    batch (bootstrap from the last next state); advantage = G_t - V(s_t)."""
+    critic = TensorDictModule(ValueInObservation(), in_keys=["observation", "command"], out_keys=["state_value"])
+    batch = NStepAdvantage(critic, gamma=0.5, n=3)(tiny_batch())
+    expected = torch.tensor([
+        [
+            1 + 0.5 * 2,                                # terminated at step 1: no V(s'_1) = 1000
+            2.0,                                        # terminates here
+            3 + 0.5 * 4 + 0.25 * 5 + 0.125 * 50,        # the full 3-step window, bootstrapped from V(s'_4)
+            4 + 0.5 * 5 + 0.25 * 6 + 0.125 * 60,        # the window ends at the batch's last step
+            5 + 0.5 * 6 + 0.25 * 60,                    # cut by the end of the batch: V(s'_5)
+            6 + 0.5 * 60,
+        ],
+        [
+            6 + 0.5 * 7 + 0.25 * 70,                    # truncated at step 1: bootstrapped from V(s'_1) = 70
+            7 + 0.5 * 70,
+            8 + 0.5 * 9 + 0.25 * 11 + 0.125 * 110,
+            9 + 0.5 * 11 + 0.25 * 12,                   # terminated at the last step: no bootstrap
+            11 + 0.5 * 12,
+            12.0,
+        ],
+    ])
+    assert expected.tolist() == [[2.0, 2.0, 12.5, 15.5, 23.0, 36.0], [27.0, 42.0, 29.0, 17.5, 17.0, 12.0]]
+    torch.testing.assert_close(batch["value_target"], expected[..., None], atol=1e-5, rtol=0)
+    value = tiny_batch()["observation"]
+    torch.testing.assert_close(batch["state_value"], value, atol=0, rtol=0)
+    torch.testing.assert_close(batch["advantage"], expected[..., None] - value, atol=1e-5, rtol=0)
+
+
+def test_nstep_with_n_1_is_the_one_step_td_target():
+    """n = 1: G_t = r_t + g V(s'_t), V(s'_t) dropped where the step terminates."""
+    critic = TensorDictModule(ValueInObservation(), in_keys=["observation", "command"], out_keys=["state_value"])
+    batch = tiny_batch()
+    nxt = batch["next"]
+    expected = nxt["reward"] + 0.9 * nxt["observation"] * (~nxt["terminated"])
+    out = NStepAdvantage(critic, gamma=0.9, n=1)(batch)
+    torch.testing.assert_close(out["value_target"], expected, atol=1e-5, rtol=1e-6)
+
+
+def test_running_norm_matches_numpy_over_the_concatenated_batches():
+    """After updates with batches of different shapes, mean and (biased) variance are numpy's over
+    all the rows seen; forward normalises with them and clamps to +-clip."""
+    g = torch.Generator().manual_seed(0)
+    batches = [torch.randn(4, 3, generator=g) * 2 + 1, torch.randn(2, 5, 3, generator=g) - 3,
+               torch.rand(7, 3, generator=g) * 10]
+    norm = RunningNorm(3, clip=5.0)
+    for x in batches:
+        norm.update(x)
+    rows = np.concatenate([x.reshape(-1, 3).numpy() for x in batches]).astype(np.float64)
+    assert float(norm.count) == 21
+    np.testing.assert_allclose(norm.mean.numpy(), rows.mean(0), rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(norm.var.numpy(), rows.var(0), rtol=1e-5, atol=1e-6)
+
+    a, b, c = torch.tensor([[0.5], [2.0]]), torch.tensor([[-1.0], [7.0]]), torch.tensor([[4.0], [40.0]])
+    expected = (np.concatenate([a.numpy(), b.numpy(), c.numpy()], -1) - rows.mean(0)) / np.sqrt(rows.var(0) + 1e-8)
+    assert np.abs(expected).max() > 5  # one feature is clamped
+    np.testing.assert_allclose(norm(a, b, c).numpy(), np.clip(expected, -5, 5), rtol=1e-5, atol=1e-5)
+    far = norm(torch.full((1, 1), 1e6), torch.full((1, 1), -1e6), torch.zeros(1, 1))
+    assert far[0, 0] == 5.0 and far[0, 1] == -5.0  # clamped to +-clip
+
+
+def test_fixed_normal_scale_is_the_fixed_std():
+    """FixedNormalScale passes loc through and gives the fixed std, loc's shape and dtype, any loc."""
+    loc = torch.randn(4, 2, 12, generator=torch.Generator().manual_seed(0))
+    out_loc, scale = FixedNormalScale(0.3)(loc)
+    assert out_loc is loc
+    assert scale.shape == loc.shape and scale.dtype == loc.dtype
+    assert torch.equal(scale, torch.full((4, 2, 12), 0.3))
+
+
+@pytest.mark.parametrize("std", ["learned", "fixed"])
+def test_collection_policy_is_the_probabilistic_actor(std):
+    """collection_policy(actor) draws what the ProbabilisticActor draws: same action, loc, scale and
+    log-probability from the same torch seed (RANDOM), the mean under DETERMINISTIC; the
+    log-probability is torch's Normal log-density summed over the action."""
+    torch.manual_seed(0)
+    actor, _, norm = make_actor_critic(Bounded(-1.0, 1.0, shape=(12,)), 45, std=std, init_std=0.4)
+    norm.update(torch.randn(100, 48) * 3)  # not the identity normalisation
+    policy = collection_policy(actor)
+    g = torch.Generator().manual_seed(1)
+    td = TensorDict(observation=torch.randn(6, 45, generator=g), command=torch.rand(6, 3, generator=g) * 2 - 1,
+                    batch_size=[6])
+    keys = ("action", "loc", "scale", "action_log_prob")
+    with torch.no_grad():
+        with set_exploration_type(ExplorationType.RANDOM):
+            torch.manual_seed(7)
+            ours = policy(td.clone())
+            torch.manual_seed(7)
+            theirs = actor(td.clone())
+        for key in keys:
+            torch.testing.assert_close(ours[key], theirs[key], atol=0, rtol=0, msg=key)  # bit for bit
+        assert not torch.allclose(ours["action"], ours["loc"])  # it did draw
+        if std == "fixed":
+            assert torch.equal(ours["scale"], torch.full((6, 12), 0.4))
+        normal = torch.distributions.Normal(ours["loc"], ours["scale"])
+        torch.testing.assert_close(ours["action_log_prob"], normal.log_prob(ours["action"]).sum(-1))
+
+        with set_exploration_type(ExplorationType.DETERMINISTIC):
+            ours, theirs = policy(td.clone()), actor(td.clone())
+        torch.testing.assert_close(ours["action"], ours["loc"], atol=0, rtol=0)
+        for key in keys:
+            torch.testing.assert_close(ours[key], theirs[key], atol=0, rtol=0, msg=key)  # bit for bit
