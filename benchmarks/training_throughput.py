@@ -31,6 +31,9 @@ import numpy as np
 import torch
 from mujoco.batch import Batch
 from tensordict import TensorDict
+from torchrl.collectors import Collector
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import EnvBase
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "recipes"))
@@ -142,10 +145,33 @@ def timed(fn, repeats: int = 300) -> float:
     return (time.perf_counter() - tick) / repeats * 1e3
 
 
+class NullEnv(EnvBase):
+    """An env with the quadruped's keys and specs that does nothing: what TorchRL's step path
+    (EnvBase.step, step_mdp, the rollout loop) costs per batch step, with no physics or task."""
+
+    def __init__(self, n: int):
+        super().__init__(batch_size=[n])
+        self.observation_spec = Composite(observation=Unbounded((n, OBSERVATION_DIM)), command=Unbounded((n, 3)),
+                                          shape=(n,))
+        self.action_spec = Bounded(-1.0, 1.0, shape=(n, 12))
+        self.reward_spec = Unbounded((n, 1))
+        self._out = TensorDict(observation=torch.zeros(n, OBSERVATION_DIM), command=torch.zeros(n, 3),
+                               reward=torch.zeros(n, 1), done=torch.zeros(n, 1, dtype=torch.bool),
+                               terminated=torch.zeros(n, 1, dtype=torch.bool), batch_size=[n])
+
+    def _reset(self, td=None):
+        return self._out.exclude("reward").clone()
+
+    def _step(self, td):
+        return self._out.clone()
+
+    def _set_seed(self, seed):
+        return seed
+
+
 def isolate() -> str:
     """Components one by one, at the recipe's shapes (50 envs; minibatches of 313 samples)."""
     from tensordict.nn import TensorDictModule
-    from torchrl.data import Bounded
 
     torch.set_num_threads(1)
     n, b = 50, 313
@@ -155,6 +181,14 @@ def isolate() -> str:
     net = actor.module[0].module
     plain = TensorDictModule(net, in_keys=["observation", "command"], out_keys=["loc", "scale"])
     rows = []
+    null, table = NullEnv(n), action_table(n)
+    null_policy = lambda td: td.set("action", table[0])  # noqa: E731
+    rows.append(("TorchRL EnvBase.rollout of a do-nothing env (50 envs), per step",
+                 timed(lambda: null.rollout(STEPS, null_policy, break_when_any_done=False), 5) / STEPS))
+    null_collector = Collector(NullEnv(n), null_policy, frames_per_batch=n * STEPS, total_frames=-1,
+                               track_traj_ids=False)
+    null_batches = iter(null_collector)
+    rows.append(("TorchRL Collector over the do-nothing env, per step", timed(lambda: next(null_batches), 5) / STEPS))
     with torch.no_grad():
         rows.append(("actor network alone (nn.Module, 50 rows)",
                      timed(lambda: net(obs["observation"], obs["command"]))))

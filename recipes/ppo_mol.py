@@ -121,6 +121,13 @@ def _parses(parse, value) -> bool:
         return False
 
 
+def _device_type(device: str) -> str | None:
+    try:
+        return torch.device(device).type
+    except (RuntimeError, ValueError):
+        return None
+
+
 def validate(cfg: Config) -> None:
     """Refuse a bad config before any work, naming the value and what was expected."""
     positive = lambda x: _finite(x) and x > 0  # noqa: E731
@@ -157,9 +164,9 @@ def validate(cfg: Config) -> None:
         ("eval_every", cfg.eval_every >= 0, ">= 0 (0: no evaluation during training)"),
         ("threads", cfg.threads >= 0, ">= 0 (0: all cores)"),
         ("backend", cfg.backend in BACKENDS, f"one of {list(BACKENDS)}"),
-        ("device", cfg.backend == "warp" or not cfg.device.startswith("cuda") or torch.cuda.is_available(),
+        ("device", _device_type(cfg.device) in ("cpu", "cuda"), "cpu or cuda[:N]"),
+        ("device", cfg.backend == "warp" or _device_type(cfg.device) != "cuda" or torch.cuda.is_available(),
          "a device torch sees (no CUDA device here)"),
-        ("device", cfg.backend == "cpu" or cfg.device.startswith(("cuda", "cpu")), "cuda or cpu with the warp backend"),
         ("rerun", _parses(parse_mode, cfg.rerun), "off, spawn, serve or save:PATH"),
         ("logger", cfg.logger in LOGGERS, f"one of {list(LOGGERS)}"),
         ("logger", cfg.logger not in LOGGERS or importlib.util.find_spec(LOGGERS[cfg.logger]) is not None,

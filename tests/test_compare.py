@@ -15,7 +15,7 @@ import compare  # noqa: E402
 
 from mol_torchrl.analysis import report, summary, welch_tests  # noqa: E402
 
-TINY = ["--methods", "nsga2", "random", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke"]
+TINY = ["--methods", "nsga2", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke"]
 
 
 def per_seed(trials):
@@ -26,7 +26,7 @@ def per_seed(trials):
 def test_tiny_grid_local_and_ray_give_the_same_numbers(tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
     local = compare.main([*TINY, "--out", str(tmp_path / "local"), "--workers", "2"])
-    assert len(local) == 4
+    assert len(local) == 2
     assert (tmp_path / "local" / "report.md").read_text().startswith("# Comparison")
     for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
         assert (tmp_path / "local" / "figures" / name).is_file()

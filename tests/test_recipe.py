@@ -1,14 +1,11 @@
-"""recipes/ppo_mol.py end to end: smoke runs of every curriculum and scenario, outputs, bad
-configs, and a run killed with SIGKILL mid-generation that resumes to the same result."""
+"""recipes/ppo_mol.py end to end: smoke runs of every curriculum, scenario and flag, outputs, bad
+configs (kills and resumes: tests/test_resume.py)."""
 
 import dataclasses
 import json
-import os
 import shlex
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
@@ -23,6 +20,11 @@ import ppo_mol  # noqa: E402
 
 def smoke(tmp_path, *args):
     return ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path), *args])
+
+
+def short_smoke(tmp_path, *args):
+    """Smoke with 10-step episodes: what a test of a flag's plumbing needs, at a quarter of the cost."""
+    return smoke(tmp_path, "--episode-steps", "10", *args)
 
 
 def test_smoke_writes_every_output(tmp_path):
@@ -45,7 +47,7 @@ def test_smoke_writes_every_output(tmp_path):
 @pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random", "nsga2+magnitude+immigrants",
                                         "moead+progress"])
 def test_smoke_every_curriculum(tmp_path, curriculum):
-    metrics = smoke(tmp_path, "--curriculum", curriculum)
+    metrics = short_smoke(tmp_path, "--curriculum", curriculum)
     assert metrics["simulations"] >= 48
 
 
@@ -114,7 +116,7 @@ def test_smoke_with_each_flag(tmp_path, flags):
     pairs = dict(zip(flags[::2], flags[1::2]))
     assert len(pairs) * 2 == len(flags) and pairs
     smoke_config = dataclasses.asdict(ppo_mol.parse_config(["--preset", "smoke"]))
-    metrics = smoke(tmp_path, *flags)
+    metrics = short_smoke(tmp_path, *flags)
     config = json.loads((tmp_path / "config.json").read_text())
     for flag, value in pairs.items():
         key = flag[2:].replace("-", "_")
@@ -129,7 +131,7 @@ def test_smoke_with_each_flag(tmp_path, flags):
 
 @pytest.mark.parametrize("scenario", ["limited", "back", "run"])
 def test_smoke_every_scenario(tmp_path, scenario):
-    metrics = smoke(tmp_path, "--scenario", scenario)
+    metrics = short_smoke(tmp_path, "--scenario", scenario)
     assert metrics["simulations"] == 48
 
 
@@ -176,34 +178,6 @@ def test_existing_run_needs_resume(tmp_path, capsys):
     with pytest.raises(SystemExit) as exit_info:
         smoke(tmp_path)
     assert exit_info.value.code == 2 and "already holds a run; pass --resume" in capsys.readouterr().err
-
-
-def test_killed_run_resumes_to_the_same_result(tmp_path):
-    args = ["--preset", "smoke", "--episode-steps", "100", "--total-simulations", "64", "--seed", "3"]
-    reference = smoke(tmp_path / "reference", *args[2:])
-
-    killed = tmp_path / "killed"
-    command = [sys.executable, str(ROOT / "recipes" / "ppo_mol.py"), *args, "--out", str(killed)]
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
-    deadline = time.time() + 120
-    saved = CheckpointRotation(killed / "checkpoints", keep_last=2)  # TorchRL's view: complete checkpoints only
-    while not saved.checkpoints():  # wait for the first generation's checkpoint
-        if proc.poll() is not None or time.time() > deadline:
-            break
-        time.sleep(0.01)
-    checkpointed = bool(saved.checkpoints())
-    time.sleep(0.2)  # into the next generation
-    proc.send_signal(signal.SIGKILL)
-    proc.wait()
-    assert checkpointed, "no checkpoint within 120 s: the kill tested no resume"
-    assert proc.returncode == -signal.SIGKILL, "the run finished before it could be killed"
-    assert not (killed / "metrics.json").exists()
-
-    resumed = ppo_mol.main([*args, "--out", str(killed), "--resume"])
-    keys = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations")
-    for key in keys:
-        assert resumed[key] == reference[key], key
 
 
 def test_grid_reevaluation_reproduces_the_recipes_own_evaluation(tmp_path):

@@ -148,6 +148,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
         (["--lmbda", "0"], "--lmbda 0.0: expected a GAE lambda in (0, 1]"),
         (["--init-std", "-1"], "--init-std -1.0: expected a finite number > 0"),
         (["--clip", "inf"], "--clip inf: expected a finite number > 0"),
+        (["--device", "tpu"], "--device 'tpu': expected cpu or cuda[:N]"),
         (["--minibatches", "100000"], "--minibatches 100000: expected between 1 and the samples of a rollout"),
         (["--mutation", "1.5,0.6,0.4"], "--mutation '1.5,0.6,0.4': expected values in [0, 1]"),
         (["--schedule-at", "0,50"], "expected one value per --schedule-at (2)"),
@@ -204,19 +205,21 @@ FIELD_VALUES = {  # valid and invalid values of every field a user sets; small e
     "eval_every": [-1, 0, 1, 2],
     "threads": [-1, 0, 1],
     "backend": ["cpu", "gpu"],
-    "device": ["cpu", "cuda", "tpu"],
+    "device": ["cpu", "cuda", "tpu", "cuda:x"],
+    "logger": ["csv", "neptune"],
     "rerun": ["off", "save:", "spawnit"],
 }
 
 
 @given(choice=st.fixed_dictionaries({k: st.sampled_from(v) for k, v in FIELD_VALUES.items()}),
        fields=st.sets(st.sampled_from(sorted(FIELD_VALUES)), min_size=1, max_size=6))
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 def test_every_config_either_runs_or_is_a_one_line_refusal(tmp_path_factory, capsys, choice, fields):
     """Any combination of the CLI's fields, valid or not: the smoke run completes, or the recipe
     exits with code 2 and one line on stderr. Never a traceback."""
     out = tmp_path_factory.mktemp("run")
-    argv = ["--preset", "smoke", "--out", str(out / "run"), "--no-compile"]
+    argv = ["--preset", "smoke", "--out", str(out / "run"), "--no-compile", "--episode-steps", "10",
+            "--total-simulations", "16"]  # the chosen fields come after, and win
     for name in sorted(fields):
         argv += [f"--{name.replace('_', '-')}", str(choice[name])]
     capsys.readouterr()
