@@ -1,0 +1,34 @@
+"""Layer (b) of benchmarks/training_throughput.py alone, for a sampling profiler: the env and its
+task transform under the random policy, N = 50, 0.02 s, for ``--seconds`` after two timed
+rollouts beside raw ``mujoco.batch``. benchmarks/README.md ("Reading the throughput ladder")
+quotes the profile of
+
+    py-spy record -r 200 -f raw -o profile.txt -- python benchmarks/profile_env_rollout.py
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "benchmarks"))
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import ppo_mol  # noqa: E402
+import training_throughput as ladder  # noqa: E402
+
+parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser.add_argument("--seconds", type=float, default=25.0)
+args = parser.parse_args()
+
+env_rollout, raw = ladder.EnvRollout(ppo_mol.parse_config([]), 50), ladder.Raw(50, 0.02)
+env_rollout.rollout(), raw.rollout()
+for name, layer in (("raw", raw), ("(b)", env_rollout)) * 2:
+    tick = time.perf_counter()
+    layer.rollout()
+    seconds = time.perf_counter() - tick
+    print(f"{name:4s} {50 * ladder.STEPS / seconds:8,.0f} steps/s  {seconds / ladder.STEPS * 1e3:.2f} ms a batch step")
+tick = time.perf_counter()
+while time.perf_counter() - tick < args.seconds:
+    env_rollout.rollout()
