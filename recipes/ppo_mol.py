@@ -41,7 +41,7 @@ from mol_torchrl.collectors import CurriculumCollector, Rollout
 from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, fast_non_dominated_sort, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
-from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, SCENARIOS, QuadrupedConfig, QuadrupedEnv
+from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
@@ -55,6 +55,7 @@ class Config:
 
     curriculum: str = "nsga2"  # nsga2 | moead | adr | random; MOL variants: nsga2+magnitude, moead+immigrants, ...
     scenario: str = "nominal"  # nominal | limited | back | run
+    robot: str = "quadruped"  # quadruped | go2 (Menagerie's Unitree Go2) | the path of a 12-DoF MJCF
     seed: int = 0
     num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
     total_simulations: int = 45_000  # simulations of episode_steps steps, all envs together
@@ -164,6 +165,7 @@ def validate(cfg: Config) -> None:
         ("eval_every", cfg.eval_every >= 0, ">= 0 (0: no evaluation during training)"),
         ("threads", cfg.threads >= 0, ">= 0 (0: all cores)"),
         ("backend", cfg.backend in BACKENDS, f"one of {list(BACKENDS)}"),
+        ("robot", cfg.robot in ROBOTS or Path(cfg.robot).is_file(), f"one of {sorted(ROBOTS)} or an MJCF file"),
         ("device", _device_type(cfg.device) in ("cpu", "cuda"), "cpu or cuda[:N]"),
         ("device", cfg.backend == "warp" or _device_type(cfg.device) != "cuda" or torch.cuda.is_available(),
          "a device torch sees (no CUDA device here)"),
@@ -260,8 +262,8 @@ def make_logger(cfg: Config, out: Path) -> Logger:
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
-                        nthread=cfg.threads or None)
-    reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty)
+                        robot=cfg.robot, nthread=cfg.threads or None)
+    reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty, nominal_height=base.nominal_height)
     env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer

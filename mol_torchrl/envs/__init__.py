@@ -4,6 +4,7 @@ configuration, scenarios and model. (The gymnasium env, which adds the task, is 
 from mol_torchrl.envs.config import QuadrupedConfig, substeps_for
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
+from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot
 from mol_torchrl.envs.scenarios import SCENARIOS, Scenario, get_scenario
 from mol_torchrl.envs.simulator import QuadrupedSim, Simulator, make_simulator
 
@@ -17,9 +18,12 @@ __all__ = [
     "QuadrupedEnv",
     "QuadrupedModel",
     "QuadrupedSim",
+    "ROBOTS",
+    "Robot",
     "Simulator",
     "SCENARIOS",
     "Scenario",
+    "get_robot",
     "get_scenario",
     "load_quadruped",
     "make_simulator",

@@ -113,11 +113,16 @@ def load_quadruped(
     actuator_names: Sequence[str] | None = None,
     foot_geoms: Sequence[str] | None = None,
     keyframe: str | int = "stand",
+    servo_gains: tuple[float, float] | None = None,
 ) -> QuadrupedModel:
     """Compile the MJCF at ``model_path`` (default: ours) and resolve its joints for the env.
 
     ``scenario`` confines its locked joints: their range becomes +-lock around the standing angle,
     enforced by a stiff joint limit and by clipping the position target to the same range.
+    The env's actions are position targets, so the 12 actuators must be position servos; a model
+    with torque motors (Menagerie's Go2) is refused, naming them, unless ``servo_gains`` = (kp
+    in N m/rad, kv in N m s/rad) turns them into servos whose targets span the joint's range and
+    whose force is clipped to the motor's torque range.
     """
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL
     if not path.is_file():
@@ -138,11 +143,19 @@ def load_quadruped(
         raise ValueError(f"joint_names has {len(joint_names)} names; expected 12.")
     actuator_names = tuple(actuator_names or joint_names)
     _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")  # every name resolves, before the spec uses them
+    acts = _ids(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_names, "actuator")
+    if servo_gains is not None:
+        _make_position_servos(spec, mj, actuator_names, acts, servo_gains)
+        mj = spec.compile()
+    not_servos = [name for name, a in zip(actuator_names, acts) if not _is_position_servo(mj, a)]
+    if not_servos:
+        raise ValueError(f"The model at {str(path)!r} has actuators that are not position servos: {not_servos} "
+                         "(expected gain fixed kp, bias affine (0, -kp, -kv) on a joint, as MJCF's <position>); "
+                         "pass servo_gains=(kp, kv) to turn torque motors into servos.")
     sensors_before = mj.nsensordata
     add_feature_sensors(spec, int(mj.jnt_bodyid[0]), joint_names)
     mj = spec.compile()
     joints = _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")
-    acts = _ids(mj, mujoco.mjtObj.mjOBJ_ACTUATOR, actuator_names, "actuator")
     feet = _ids(mj, mujoco.mjtObj.mjOBJ_GEOM, tuple(foot_geoms or FOOT_GEOMS), "foot geom")
 
     key = keyframe if isinstance(keyframe, int) else mujoco.mj_name2id(mj, mujoco.mjtObj.mjOBJ_KEY, keyframe)
@@ -194,6 +207,32 @@ def load_quadruped(
         base_touch_adr=int(mj.sensor_adr[touch]) if touch >= 0 else None,
         feature_adr=int(sensors_before),
     )
+
+
+def _is_position_servo(mj: mujoco.MjModel, a: int) -> bool:
+    kp = mj.actuator_gainprm[a, 0]
+    return bool(mj.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT
+                and mj.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_FIXED
+                and mj.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE
+                and kp > 0 and mj.actuator_biasprm[a, 0] == 0 and mj.actuator_biasprm[a, 1] == -kp)
+
+
+def _make_position_servos(spec: mujoco.MjSpec, mj: mujoco.MjModel, names: Sequence[str], ids: np.ndarray,
+                          gains: tuple[float, float]) -> None:
+    """Torque motors -> position servos (kp, kv): targets over the joint's range, force clipped to
+    the motor's former control (torque) range."""
+    kp, kv = (float(g) for g in gains)
+    if not (np.isfinite(kp) and kp > 0 and np.isfinite(kv) and kv >= 0):
+        raise ValueError(f"servo_gains={gains}: expected (kp > 0, kv >= 0), finite.")
+    for name, a in zip(names, ids):
+        actuator = spec.actuator(name)
+        torque = mj.actuator_ctrlrange[a].copy() if mj.actuator_ctrllimited[a] else mj.actuator_forcerange[a].copy()
+        actuator.set_to_position(kp=kp, kv=kv)
+        joint = mj.actuator_trnid[a, 0]
+        if mj.jnt_limited[joint]:  # targets over the joint's range
+            actuator.ctrlrange, actuator.ctrllimited = mj.jnt_range[joint].copy(), mujoco.mjtLimited.mjLIMITED_TRUE
+        if np.all(np.isfinite(torque)) and torque[1] > torque[0]:
+            actuator.forcerange, actuator.forcelimited = torque, mujoco.mjtLimited.mjLIMITED_TRUE
 
 
 def _canonical(k: int) -> str:

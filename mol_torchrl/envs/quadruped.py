@@ -14,6 +14,7 @@ from torchrl.envs import EnvBase
 from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import load_quadruped
+from mol_torchrl.envs.robots import Robot, get_robot
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import BACKENDS, COLUMNS, FEATURES, make_simulator
 
@@ -48,10 +49,15 @@ class QuadrupedEnv(EnvBase):
         backend: ``"cpu"`` (MuJoCo's ``mujoco.batch``, default) or ``"warp"`` (mujoco-warp:
             physics, observations and flags stay on the device as torch tensors; needs the
             ``warp`` extra).
-        model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract).
+        robot: ``"quadruped"`` (ours, default), ``"go2"`` (Menagerie's Unitree Go2), an MJCF's
+            path or a :class:`~mol_torchrl.envs.robots.Robot`: the model and its constants
+            (action scale, fall height, ``env.nominal_height`` for the reward).
+        model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract);
+            overrides ``robot``'s model.
         control_period, timestep, episode_steps, action_scale, reset_noise, fall_tilt_degrees,
             fall_height: the :class:`~mol_torchrl.envs.QuadrupedConfig` fields, whose defaults
-            these are (``env.config`` holds them).
+            these are (``env.config`` holds them); ``action_scale`` and ``fall_height`` default
+            to the robot's.
         nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
         joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
             follow our naming.
@@ -82,19 +88,20 @@ class QuadrupedEnv(EnvBase):
         seed: int | None = None,
         device: torch.device | str = "cpu",
         backend: str = "cpu",
+        robot: str | Path | Robot = "quadruped",
         model_path: str | Path | None = None,
         control_period: float = QuadrupedConfig.control_period,
         timestep: float = QuadrupedConfig.timestep,
         episode_steps: int = QuadrupedConfig.episode_steps,
-        action_scale: float = QuadrupedConfig.action_scale,
+        action_scale: float | None = None,
         reset_noise: float = QuadrupedConfig.reset_noise,
         fall_tilt_degrees: float = QuadrupedConfig.fall_tilt_degrees,
-        fall_height: float = QuadrupedConfig.fall_height,
+        fall_height: float | None = None,
         nthread: int | None = None,
         joint_names: Sequence[str] | None = None,
         actuator_names: Sequence[str] | None = None,
         foot_geoms: Sequence[str] | None = None,
-        keyframe: str | int = "stand",
+        keyframe: str | int | None = None,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs <= 0:
             raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
@@ -102,22 +109,28 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
         if torch.device(device).type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
-        self.config = QuadrupedConfig(control_period=control_period, timestep=timestep, episode_steps=episode_steps,
-                                      action_scale=action_scale, reset_noise=reset_noise,
-                                      fall_tilt_degrees=fall_tilt_degrees, fall_height=fall_height)
+        self.robot = get_robot(robot if model_path is None else Path(model_path))
+        self.config = QuadrupedConfig(
+            control_period=control_period, timestep=timestep, episode_steps=episode_steps,
+            action_scale=self.robot.action_scale if action_scale is None else action_scale,
+            reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
+            fall_height=self.robot.fall_height if fall_height is None else fall_height)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs
         self.control_period, self.episode_steps = control_period, episode_steps
         self.quadruped = load_quadruped(
-            model_path,
+            self.robot.model_path,
             scenario=self.scenario,
             timestep=timestep,
-            joint_names=joint_names,
-            actuator_names=actuator_names,
-            foot_geoms=foot_geoms,
-            keyframe=keyframe,
+            joint_names=joint_names or self.robot.joint_names,
+            actuator_names=actuator_names or self.robot.actuator_names,
+            foot_geoms=foot_geoms or self.robot.foot_geoms,
+            keyframe=self.robot.keyframe if keyframe is None else keyframe,
+            servo_gains=self.robot.servo_gains,
         )
+        # the base height the task's height penalty measures from: the robot's, else its keyframe's
+        self.nominal_height = self.robot.nominal_height or self.quadruped.nominal_height
         self.backend = backend
         self.sim = make_simulator(backend, self.quadruped, num_envs, self.scenario, self.config, device=self.device,
                                   seed=seed, nthread=os.cpu_count() if nthread is None else nthread)

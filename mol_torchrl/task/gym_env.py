@@ -30,6 +30,7 @@ import numpy as np
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.quadruped import OBSERVATION_DIM
+from mol_torchrl.envs.robots import Robot, get_robot
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim
 from mol_torchrl.registration import ENV_ID  # noqa: F401  (registered when mol_torchrl is imported)
@@ -63,25 +64,34 @@ class QuadrupedGymEnv(gymnasium.Env):
         source: CommandSource | None = None,
         space: CommandSpace | None = None,
         reward: TrackingRewardConfig | None = None,
+        robot: str | Path | Robot = "quadruped",
         model_path: str | Path | None = None,
         control_period: float = QuadrupedConfig.control_period,
         timestep: float = QuadrupedConfig.timestep,
         episode_steps: int = QuadrupedConfig.episode_steps,
-        action_scale: float = QuadrupedConfig.action_scale,
+        action_scale: float | None = None,
         reset_noise: float = QuadrupedConfig.reset_noise,
         fall_tilt_degrees: float = QuadrupedConfig.fall_tilt_degrees,
-        fall_height: float = QuadrupedConfig.fall_height,
+        fall_height: float | None = None,
         render_mode: str | None = None,
     ):
         self.scenario = get_scenario(scenario)
-        self.config = QuadrupedConfig(control_period=control_period, timestep=timestep, episode_steps=episode_steps,
-                                      action_scale=action_scale, reset_noise=reset_noise,
-                                      fall_tilt_degrees=fall_tilt_degrees, fall_height=fall_height)
-        self.model = load_quadruped(model_path, scenario=self.scenario, timestep=timestep)
+        self.robot = get_robot(robot if model_path is None else Path(model_path))
+        self.config = QuadrupedConfig(
+            control_period=control_period, timestep=timestep, episode_steps=episode_steps,
+            action_scale=self.robot.action_scale if action_scale is None else action_scale,
+            reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
+            fall_height=self.robot.fall_height if fall_height is None else fall_height)
+        r = self.robot
+        self.model = load_quadruped(r.model_path, scenario=self.scenario, timestep=timestep, joint_names=r.joint_names,
+                                    actuator_names=r.actuator_names, foot_geoms=r.foot_geoms, keyframe=r.keyframe,
+                                    servo_gains=r.servo_gains)
         self.sim = QuadrupedSim(self.model, 1, self.scenario, self.config, nthread=1)
         self.space = space or CommandSpace()
         self.source = source
-        self.reward_config = reward or TrackingRewardConfig(command_scale=tuple(self.space.half_range.tolist()))
+        self.reward_config = reward or TrackingRewardConfig(
+            command_scale=tuple(self.space.half_range.tolist()),
+            nominal_height=r.nominal_height or self.model.nominal_height)
         self.metadata = {**self.metadata, "render_fps": round(1 / control_period)}
         self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM + self.space.dim,), np.float32)
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (12,), np.float32)
