@@ -47,14 +47,17 @@ def plot_eval_curve(points: list[dict], standing_still: float, path: str | Path,
 
 
 def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: str | Path, title: str = "") -> None:
-    """The population in command space (vx, vy, yaw rate), coloured by Pareto rank."""
+    """The population in command space (vx, vy, yaw rate), coloured by Pareto rank (or by
+    :func:`~mol_torchrl.curriculum.pareto.front_order`: rank plus crowding within the front)."""
     fig = plt.figure(figsize=(5, 4.5), dpi=120)
     ax = fig.add_subplot(projection="3d")
     c = commands.detach().cpu()
     colour = ranks.detach().cpu().float() if ranks is not None else None
     points = ax.scatter(c[:, 0], c[:, 1], c[:, 2], c=colour, cmap="viridis_r", s=18, depthshade=False)
     if colour is not None:
-        fig.colorbar(points, ax=ax, shrink=0.6, label="Pareto rank")
+        whole = bool((colour == colour.round()).all())
+        label = "Pareto rank" if whole else "Pareto rank (+ crowding: darker = more crowded)"
+        fig.colorbar(points, ax=ax, shrink=0.6, label=label)
     ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
     ax.set_title(title)
     fig.tight_layout()

@@ -38,7 +38,7 @@ from tqdm import tqdm
 
 from mol_torchrl.cli import ConfigCLI, Refusal, refuse
 from mol_torchrl.collectors import CurriculumCollector, Rollout
-from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, fast_non_dominated_sort, parse_curriculum
+from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, front_order, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv
@@ -390,12 +390,13 @@ def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> N
     qpos = tracker.take()
     if rollout.fitness is not None:
         adr = (curriculum.low, curriculum.high) if hasattr(curriculum, "low") else None
-        stream.log_generation(rollout.generation, curriculum.population(), rollout.fitness, adr_range=adr)
+        stream.log_generation(rollout.generation, curriculum.population(), rollout.fitness, adr_range=adr,
+                              simulations=simulations)
         ids = tracker.env_ids
         batch = rollout.batch
         stream.log_gait(step - qpos.shape[1], qpos, batch["command"][ids, 0].cpu().numpy(),
                         batch["next", "velocity"][ids].cpu().numpy(), batch["next", "joint_pos"][ids].cpu().numpy(),
-                        env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids)
+                        env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids, simulations=simulations)
 
 
 def final_metrics(run: Run, timer: Timer) -> dict:
@@ -431,9 +432,8 @@ def final_metrics(run: Run, timer: Timer) -> dict:
     title = f"{cfg.curriculum} / {cfg.scenario}"
     plot_reward_curve(rewards, run.curriculum.population_size, out / "reward_curve.png", title=title)
     plot_eval_curve(run.progress.evals, metrics["standing_still_distance"], out / "eval_curve.png", title=title)
-    ranks = population.get("rank", None)
-    if ranks is None:
-        ranks = fast_non_dominated_sort(population["objectives"]) if "objectives" in population.keys() else None
+    # rank, and crowding within a front (with four objectives most of a population is rank 0)
+    ranks = front_order(population["objectives"]) if "objectives" in population.keys() else population.get("rank", None)
     plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum} population")
     return metrics
 

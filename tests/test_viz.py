@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import torch
+from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from rerun.chunk import RrdReader
 from tensordict import TensorDict
@@ -30,6 +31,25 @@ def column(batches, name):
     return values
 
 
+def pymoo_front_order(objectives: torch.Tensor) -> np.ndarray:
+    """Rank + 0.9 x (1 - crowding normalised within the front), from pymoo's sorting and crowding
+    (objectives maximised): the display order the viewer colours by, computed independently."""
+    f = -objectives.double().numpy()  # pymoo minimises
+    _, ranks = NonDominatedSorting().do(f, return_rank=True)
+    order = ranks.astype(float)
+    for r in np.unique(ranks):
+        members = np.flatnonzero(ranks == r)
+        # a front of one or two points is all ends: infinite crowding (pymoo's NSGA-II survival too)
+        crowding = calc_crowding_distance(f[members]) if len(members) > 2 else np.full(len(members), np.inf)
+        finite = np.isfinite(crowding)
+        if finite.sum() > 1:
+            c = crowding[finite]
+            order[members[finite]] += 0.9 * (1 - (c - c.min()) / max(c.max() - c.min(), 1e-12))
+        elif finite.any():
+            order[members[finite]] += 0.45
+    return order
+
+
 def test_population_per_generation_with_colours_that_follow_ranks(tmp_path):
     path = tmp_path / "run.rrd"
     stream = RerunStream(f"save:{path}")
@@ -54,13 +74,16 @@ def test_population_per_generation_with_colours_that_follow_ranks(tmp_path):
     assert len(positions) == 4 and all(len(p) == 12 for p in positions)  # n points per generation
     for generation, population in enumerate(logged):
         np.testing.assert_allclose(np.array(positions[generation]), population["command"].numpy(), atol=1e-6)
-        expected = rank_colors(population["rank"].numpy())
-        packed = [(int(r) << 24) | (int(g) << 16) | (int(b) << 8) | 255 for r, g, b in expected]
-        assert colors[generation] == packed  # colour is a function of the Pareto rank
+        order = pymoo_front_order(population["objectives"])
+        assert colors[generation] == packed(rank_colors(order))  # rank, then crowding within the front
         ranks = population["rank"].numpy()
-        for a in range(12):  # same rank, same colour; different rank, different colour
+        for a in range(12):  # a different rank, a different colour
             for b in range(12):
-                assert (colors[generation][a] == colors[generation][b]) == (ranks[a] == ranks[b])
+                if ranks[a] != ranks[b]:
+                    assert colors[generation][a] != colors[generation][b]
+        front = ranks == 0
+        if front.sum() > 3:  # one front's members told apart: more than its ends' colour
+            assert len({colors[generation][i] for i in np.flatnonzero(front)}) > 1
     assert len(column(data["/training/reward/total"], "Scalars:scalars")) == 4
     assert "/objective_space/vertices" in data and "/command_space/grid" in data
     achieved = column(data["/objective_space/achieved"], "Points3D:positions")
@@ -144,14 +167,18 @@ def packed(rgb):
 
 def test_unranked_points_are_coloured_by_their_pareto_front(tmp_path):
     """A population without ranks, and the told fitness, are coloured by the Pareto fronts of their
-    objectives (maximised): the ranks pymoo's non-dominated sorting gives the negated objectives."""
+    objectives (maximised) and by crowding within each: pymoo's sorting and crowding distance of
+    the negated objectives."""
     path = tmp_path / "fronts.rrd"
     stream = RerunStream(f"save:{path}")
     g = torch.Generator().manual_seed(0)
-    population = TensorDict(command=torch.rand(20, 3, generator=g) * 2 - 1,
-                            objectives=torch.randint(0, 3, (20, 4), generator=g).float(), batch_size=[20])
+    def objectives():  # continuous (no ties, whose crowding order is arbitrary), few enough axes for fronts
+        two = torch.rand(20, 2, generator=g)
+        return torch.cat((two, two.flip(-1)), dim=1)
+
+    population = TensorDict(command=torch.rand(20, 3, generator=g) * 2 - 1, objectives=objectives(), batch_size=[20])
     fitness = TensorDict(command=population["command"], velocity=0.5 * population["command"],
-                         objectives=torch.randint(0, 3, (20, 4), generator=g).float(), batch_size=[20])
+                         objectives=objectives(), batch_size=[20])
     stream.log_generation(0, population, fitness=fitness)
     stream.close()
     data = read(path)
@@ -160,4 +187,4 @@ def test_unranked_points_are_coloured_by_their_pareto_front(tmp_path):
         _, ranks = NonDominatedSorting().do(-objectives.numpy(), return_rank=True)  # pymoo minimises
         assert len(set(ranks.tolist())) >= 3  # several fronts, so that a wrong ranking shows
         colors = column(data[entity], "Points3D:colors")
-        assert colors == [packed(rank_colors(ranks))], entity
+        assert colors == [packed(rank_colors(pymoo_front_order(objectives)))], entity

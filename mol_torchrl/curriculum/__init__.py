@@ -17,7 +17,13 @@ from mol_torchrl.curriculum.operators import (
     reflect_into,
     uniform_crossover,
 )
-from mol_torchrl.curriculum.pareto import crowding_distance, dominates, fast_non_dominated_sort, rank_and_crowding
+from mol_torchrl.curriculum.pareto import (
+    crowding_distance,
+    dominates,
+    fast_non_dominated_sort,
+    front_order,
+    rank_and_crowding,
+)
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.curriculum.variants import VARIANTS, LearningProgress, MagnitudeFitness, parse_curriculum
 from mol_torchrl.task.command_space import CommandSpace
@@ -51,6 +57,7 @@ __all__ = [
     "das_dennis",
     "dominates",
     "fast_non_dominated_sort",
+    "front_order",
     "gaussian_mutation",
     "make_offspring",
     "parse_curriculum",

@@ -122,6 +122,30 @@ def crowding_distance(objectives: torch.Tensor, ranks: torch.Tensor) -> torch.Te
     return distance
 
 
+def front_order(objectives: torch.Tensor) -> torch.Tensor:
+    """Pareto rank with crowding as its fraction, for display: rank r's most isolated points (a
+    front's ends, infinite crowding) get r, its most crowded r + 0.9. With four objectives most
+    of a population shares rank 0; the fraction still tells its members apart.
+
+    Examples:
+        >>> front_order(torch.tensor([[1.0, 0.0], [0.5, 0.5], [0.6, 0.6], [0.0, 1.0], [0.1, 0.1]]))
+        tensor([0.0000, 1.0000, 0.4500, 0.0000, 2.0000], dtype=torch.float64)
+    """
+    ranks = fast_non_dominated_sort(objectives)
+    crowding = crowding_distance(objectives, ranks)
+    order = ranks.double()
+    for r in ranks.unique():
+        members = ranks == r
+        finite = members & torch.isfinite(crowding)
+        if finite.sum() > 1:
+            c = crowding[finite]
+            spread = (c - c.min()) / (c.max() - c.min()).clamp_min(1e-12)  # 1: the most isolated
+            order[finite] += 0.9 * (1 - spread)
+        elif finite.any():
+            order[finite] += 0.45
+    return order
+
+
 def rank_and_crowding(
     objectives: torch.Tensor, n_survive: int, generator: torch.Generator | None = None, *, backend: str = "auto"
 ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:

@@ -29,5 +29,8 @@ def default_blueprint() -> rrb.Blueprint:
             ),
             column_shares=[2, 2, 1.5],
         ),
+        # a replay opens on the curves' timeline, where the population and the gaits' last poses
+        # are logged too (on ``step`` only the gait traces would show; ``generation`` has no curves)
+        rrb.TimePanel(timeline="simulations", state="collapsed"),
         collapse_panels=True,
     )

@@ -19,7 +19,7 @@ import numpy as np
 import rerun as rr
 
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
-from mol_torchrl.curriculum.pareto import fast_non_dominated_sort
+from mol_torchrl.curriculum.pareto import front_order
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.viz.blueprint import default_blueprint
 from mol_torchrl.viz.robot import body_poses, geom_archetypes
@@ -28,7 +28,8 @@ MODES = ("off", "spawn", "serve", "save:PATH")
 
 
 def rank_colors(ranks: np.ndarray) -> np.ndarray:
-    """Pareto rank -> RGB: rank 0 bright yellow, later fronts through green to dark purple."""
+    """Pareto rank (or :func:`front_order`) -> RGB: rank 0's most isolated bright yellow, more
+    crowded and later fronts through green to dark purple."""
     import matplotlib
 
     ranks = np.asarray(ranks, dtype=float)
@@ -117,16 +118,21 @@ class RerunStream:
 
     # ---------------------------------------------------------------- per generation
     @_never_raises
-    def log_generation(self, generation: int, population, fitness=None, adr_range=None) -> None:
+    def log_generation(self, generation: int, population, fitness=None, adr_range=None,
+                       simulations: int | None = None) -> None:
         """The population in command space (coloured by Pareto rank, sized by fitness), each
-        command's achieved velocity with a line to it, and the projected points in objective space."""
+        command's achieved velocity with a line to it, and the projected points in objective space;
+        on the ``generation`` timeline and, given ``simulations``, on the curves' timeline too (the
+        one the default blueprint opens on)."""
         self.rec.set_time("generation", sequence=int(generation))
+        if simulations is not None:
+            self.rec.set_time("simulations", sequence=int(simulations))
         command = population["command"].detach().cpu().float().numpy()
         objectives = population.get("objectives", None) if "objectives" in population.keys() else None
-        if "rank" in population.keys():
+        if objectives is not None:  # rank, and within a front crowding: members of one front differ
+            ranks = front_order(objectives.float()).cpu().numpy()
+        elif "rank" in population.keys():
             ranks = population["rank"].cpu().numpy()
-        elif objectives is not None:
-            ranks = fast_non_dominated_sort(objectives.float()).cpu().numpy()
         else:
             ranks = np.zeros(len(command))
         best = objectives.max(-1).values.cpu().numpy() if objectives is not None else np.ones(len(command))
@@ -139,7 +145,7 @@ class RerunStream:
             self.rec.log("command_space/error", rr.LineStrips3D(np.stack((asked, achieved), 1), colors=[80, 160, 220],
                                                                 radii=0.002))
             projected = self.objective_space.project(fitness["velocity"].cpu()).float().numpy()
-            ranks_fit = fast_non_dominated_sort(fitness["objectives"].float()).cpu().numpy()
+            ranks_fit = front_order(fitness["objectives"].float()).cpu().numpy()
             self.rec.log("objective_space/achieved", rr.Points3D(projected[:, :3], colors=rank_colors(ranks_fit),
                                                                  radii=0.02))
         if adr_range is not None:
@@ -156,14 +162,18 @@ class RerunStream:
     # ---------------------------------------------------------------- gait traces
     @_never_raises
     def log_gait(self, start_step: int, qpos: np.ndarray, command: np.ndarray, velocity: np.ndarray,
-                 joint_pos: np.ndarray | None = None, env_ids=None, foot_geoms=None) -> None:
+                 joint_pos: np.ndarray | None = None, env_ids=None, foot_geoms=None,
+                 simulations: int | None = None) -> None:
         """Gait traces of tracked envs from recorded states: qpos [k, T, nq], command [k, 3],
-        velocity [k, T, 3], joint_pos [k, T, 12]. Logged column-wise on the ``step`` timeline."""
+        velocity [k, T, 3], joint_pos [k, T, 12]. Logged column-wise on the ``step`` timeline (and,
+        given ``simulations``, at that point of the curves' timeline, where the last pose shows)."""
         if self.model is None:
             raise ValueError("log_gait needs the robot's model: RerunStream(model=...).")
         k, steps = qpos.shape[:2]
         env_ids = list(range(k)) if env_ids is None else list(env_ids)
         times = [rr.TimeColumn("step", sequence=np.arange(start_step, start_step + steps))]
+        if simulations is not None:
+            times.append(rr.TimeColumn("simulations", sequence=np.full(steps, int(simulations))))
         geoms = geom_archetypes(self.model)
         for i, env in enumerate(env_ids):
             root = f"robot/env{env}"
