@@ -98,6 +98,12 @@ def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str 
     return [{**info, "metrics": metrics} for (info, _, _), metrics in zip(jobs, results)]
 
 
+def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
+    """The jobs whose trial wrote its metrics.json, as run_all returns them."""
+    return [{**info, "metrics": json.loads((Path(out) / "metrics.json").read_text())}
+            for info, out, _ in jobs if (Path(out) / "metrics.json").is_file()]
+
+
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--preset", choices=sorted(PRESETS))
@@ -112,6 +118,8 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--workers", type=int, default=None, help="local trials at a time (default: preset's, or 1)")
     parser.add_argument("--out", default=None, help="default: the preset's, or runs/compare")
     parser.add_argument("--no-section", action="store_true", help="do not write the report into benchmarks/README.md")
+    parser.add_argument("--report-only", action="store_true",
+                        help="run nothing: report the trials that have finished (a comparison still running)")
     args = parser.parse_args(argv)
     preset = PRESETS.get(args.preset, {})
     methods = args.methods or preset.get("methods", list(METHODS))
@@ -141,10 +149,17 @@ def main(argv=None) -> list[dict]:
                         command = trial_command(trial, method, scenario, seed, trial_preset,
                                                 f"{trial_args} {variant_args}")
                         jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
-    print(f"{len(jobs)} trials on the {args.backend} backend -> {out}", flush=True)
-    trials = run_all(jobs, args.backend, args.address, workers)
-    (out / "trials.json").write_text(json.dumps(trials, indent=1))
-    text = report(trials, f"Comparison {args.preset or ''}".strip())
+    title = f"Comparison {args.preset or ''}".strip()
+    if args.report_only:
+        trials = finished_trials(jobs)
+        title += f" (partial: {len(trials)} of {len(jobs)} trials finished)"
+        if not trials:
+            parser.error(f"--report-only: none of the {len(jobs)} trials under {out} has finished.")
+    else:
+        print(f"{len(jobs)} trials on the {args.backend} backend -> {out}", flush=True)
+        trials = run_all(jobs, args.backend, args.address, workers)
+        (out / "trials.json").write_text(json.dumps(trials, indent=1))
+    text = report(trials, title)
     (out / "report.md").write_text(text)
     figures(trials, out / "figures")
     print(text)

@@ -46,6 +46,9 @@ def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path):
     stamp = finished.stat().st_mtime_ns
     crashed = tmp_path / "trials" / "random-nominal-seed1" / "metrics.json"
     crashed.unlink()  # as if the trial had died before finishing
+    partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
+    assert per_seed(partial) == {k: v for k, v in per_seed(first).items() if k[1] == 0} and not crashed.exists()
+    assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
     second = compare.main(args)
     assert finished.stat().st_mtime_ns == stamp  # skipped
     assert crashed.exists()  # run again (resumed from its checkpoint)
