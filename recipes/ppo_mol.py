@@ -41,7 +41,7 @@ from mol_torchrl.collectors import CurriculumCollector, Rollout
 from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, front_order, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
-from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv
+from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
@@ -88,6 +88,12 @@ class Config:
     eval_every: int = 5  # generations between evaluations of the deterministic policy on the grid (0: never)
     device: str = "cpu"  # where tensors live: networks, curriculum, transform (and the physics with warp)
     backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
+    # sim-to-real robustness (not the paper's; off by default; the training env only, evaluation stays nominal)
+    friction: str = ""  # "low,high": every geom's friction scaled by U(low, high) per env at reset
+    added_mass: str = ""  # "low,high": kg added to the base per env at reset (negative low: --added-mass=-1,2)
+    push_every: int = 0  # control steps between horizontal velocity kicks of the base (0: none)
+    push_velocity: float = 0.0  # their bound, m/s per axis
+    obs_noise: float = 0.0  # observation noise level (x legged_gym's noise scales)
     threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
     logger: str = "csv"  # csv | tensorboard | wandb | mlflow (TorchRL's get_logger; WANDB_MODE=offline works offline)
     out: str = "runs/ppo_mol"
@@ -182,6 +188,9 @@ def validate(cfg: Config) -> None:
         schedules(cfg)
     except ValueError as err:
         raise Refusal(str(err)) from None
+    robust = robustness(cfg)
+    if robust.enabled and cfg.backend != "cpu":
+        raise Refusal(f"--backend {cfg.backend!r}: the robustness options need the cpu backend.")
 
 
 def schedules(cfg: Config) -> dict[str, Schedule]:
@@ -259,10 +268,28 @@ def make_logger(cfg: Config, out: Path) -> Logger:
     return get_logger(cfg.logger, logger_name=str(out), experiment_name="logs", **options)
 
 
-def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = ()) -> TransformedEnv:
+def robustness(cfg: Config) -> Robustness:
+    """The sim-to-real options of the config (refused, one line, if malformed)."""
+    def pair(name):
+        text = getattr(cfg, name)
+        try:
+            return tuple(float(v) for v in text.split(",")) if text else None
+        except ValueError:
+            raise Refusal(f"--{name.replace('_', '-')} {text!r}: expected 'low,high' (two numbers).") from None
+
+    try:
+        return Robustness(friction=pair("friction"), added_mass=pair("added_mass"), push_every=cfg.push_every,
+                          push_velocity=cfg.push_velocity, observation_noise=cfg.obs_noise)
+    except (TypeError, ValueError) as err:
+        raise Refusal(f"robustness options: {err}") from None
+
+
+def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (), robust: bool = False
+             ) -> TransformedEnv:
+    """The env and its task; ``robust``: with the config's robustness options (the training env)."""
     base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
-                        robot=cfg.robot, nthread=cfg.threads or None)
+                        robot=cfg.robot, robustness=robustness(cfg) if robust else None, nthread=cfg.threads or None)
     reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty, nominal_height=base.nominal_height)
     env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))
     if tracked:
@@ -312,7 +339,7 @@ def build(cfg: Config) -> Run:
     curriculum = make_curriculum(cfg, space)
     n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
     streaming = cfg.rerun != "off"
-    env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else ())
+    env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else (), robust=True)
     stream = RerunStream(cfg.rerun, space=space, model=env.base_env.quadruped.mj)
     actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
                                             device=cfg.device)

@@ -207,6 +207,12 @@ FIELD_VALUES = {  # valid and invalid values of every field a user sets; small e
     "backend": ["cpu", "gpu"],
     "device": ["cpu", "cuda", "tpu", "cuda:x"],
     "logger": ["csv", "neptune"],
+    "robot": ["quadruped", "cheetah"],
+    "friction": ["", "0.5,1.25", "1,a", "2,1"],
+    "added_mass": ["", "0,2", "1"],
+    "push_every": [0, 5, -1],
+    "push_velocity": [0.0, 0.5, float("nan")],
+    "obs_noise": [0.0, 1.0, -1.0],
     "rerun": ["off", "save:", "spawnit"],
 }
 

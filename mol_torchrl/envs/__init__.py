@@ -1,7 +1,7 @@
 """Quadruped envs: the batched TorchRL env over one simulator contract (CPU and warp backends), its
 configuration, scenarios and model. (The gymnasium env, which adds the task, is in mol_torchrl.task.)"""
 
-from mol_torchrl.envs.config import QuadrupedConfig, substeps_for
+from mol_torchrl.envs.config import QuadrupedConfig, Robustness, substeps_for
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
 from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot
@@ -18,6 +18,7 @@ __all__ = [
     "QuadrupedEnv",
     "QuadrupedModel",
     "QuadrupedSim",
+    "Robustness",
     "ROBOTS",
     "Robot",
     "Simulator",

@@ -22,6 +22,62 @@ def substeps_for(control_period: float, timestep: float) -> int:
     return substeps
 
 
+# legged_gym's noise scales per observation group (its noise_scales), in the observation's units;
+# Robustness.observation_noise multiplies them
+OBSERVATION_NOISE_SCALES = {"lin_vel": 0.1, "ang_vel": 0.2, "projected_gravity": 0.05, "joint_offset": 0.01,
+                            "joint_vel": 1.5, "last_action": 0.0}
+
+
+def _range(name: str, value) -> tuple[float, float] | None:
+    if value is None:
+        return None
+    low, high = (float(v) for v in value)
+    if not (math.isfinite(low) and math.isfinite(high) and low <= high):
+        raise ValueError(f"{name}={value}: expected (low, high), finite, low <= high.")
+    return low, high
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """Sim-to-real options, all off by default (the paper has none), drawn from the env's seeded
+    reset generator (so a checkpoint's RNG state restores them):
+
+    Attributes:
+        friction: (low, high): every geom's sliding friction scaled by U(low, high), per env at
+            each reset (legged_gym's friction_range, Playground's friction randomisation).
+        added_mass: (low, high) kg added to the base, per env at each reset (legged_gym's
+            added_mass_range).
+        push_every: control steps between pushes (0: none): each env's base gets a horizontal
+            velocity kick U(-push_velocity, push_velocity) per axis (legged_gym's push_robots).
+        push_velocity: the kick's bound (m/s).
+        observation_noise: Gaussian noise on the policy's observation, this many times
+            ``OBSERVATION_NOISE_SCALES`` (legged_gym's noise level); rewards, falls and metrics
+            read the true state.
+    """
+
+    friction: tuple[float, float] | None = None
+    added_mass: tuple[float, float] | None = None
+    push_every: int = 0
+    push_velocity: float = 0.0
+    observation_noise: float = 0.0
+
+    def __post_init__(self):
+        object.__setattr__(self, "friction", _range("friction", self.friction))
+        object.__setattr__(self, "added_mass", _range("added_mass", self.added_mass))
+        if self.friction is not None and self.friction[0] < 0:
+            raise ValueError(f"friction={self.friction}: expected scales >= 0.")
+        if not isinstance(self.push_every, int) or self.push_every < 0:
+            raise ValueError(f"push_every={self.push_every!r}: expected an integer >= 0 (control steps).")
+        for name in ("push_velocity", "observation_noise"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name}={value}: expected a finite value >= 0.")
+
+    @property
+    def enabled(self) -> bool:
+        return self != Robustness()
+
+
 @dataclass(frozen=True)
 class QuadrupedConfig:
     """What :class:`~mol_torchrl.envs.QuadrupedEnv`, the gymnasium env and both simulators share.
@@ -36,6 +92,7 @@ class QuadrupedConfig:
         reset_noise: half-width of the uniform reset noise on joint angles (rad) and all velocities.
         fall_tilt_degrees: a tilt of the base's up axis beyond this ends the episode.
         fall_height: a base below this height (m) ends the episode; a base contact always does.
+        robustness: the sim-to-real options (:class:`Robustness`; off by default).
     """
 
     control_period: float = 0.02
@@ -45,6 +102,7 @@ class QuadrupedConfig:
     reset_noise: float = 0.05
     fall_tilt_degrees: float = 60.0
     fall_height: float = 0.12
+    robustness: Robustness = Robustness()
 
     def __post_init__(self):
         self.substeps  # noqa: B018 (validates the period against the timestep)

@@ -12,7 +12,7 @@ from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from mol_torchrl.array_namespace import to_torch, xp
-from mol_torchrl.envs.config import QuadrupedConfig
+from mol_torchrl.envs.config import QuadrupedConfig, Robustness
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.robots import Robot, get_robot
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
@@ -58,6 +58,9 @@ class QuadrupedEnv(EnvBase):
             fall_height: the :class:`~mol_torchrl.envs.QuadrupedConfig` fields, whose defaults
             these are (``env.config`` holds them); ``action_scale`` and ``fall_height`` default
             to the robot's.
+        robustness: sim-to-real options (:class:`~mol_torchrl.envs.config.Robustness`: friction and
+            base-mass randomisation at reset, pushes, observation noise; off by default; cpu
+            backend).
         nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
         joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
             follow our naming.
@@ -97,6 +100,7 @@ class QuadrupedEnv(EnvBase):
         reset_noise: float = QuadrupedConfig.reset_noise,
         fall_tilt_degrees: float = QuadrupedConfig.fall_tilt_degrees,
         fall_height: float | None = None,
+        robustness: Robustness | None = None,
         nthread: int | None = None,
         joint_names: Sequence[str] | None = None,
         actuator_names: Sequence[str] | None = None,
@@ -114,7 +118,8 @@ class QuadrupedEnv(EnvBase):
             control_period=control_period, timestep=timestep, episode_steps=episode_steps,
             action_scale=self.robot.action_scale if action_scale is None else action_scale,
             reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
-            fall_height=self.robot.fall_height if fall_height is None else fall_height)
+            fall_height=self.robot.fall_height if fall_height is None else fall_height,
+            robustness=robustness or Robustness())
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs
@@ -183,6 +188,9 @@ class QuadrupedEnv(EnvBase):
             terminated = truncated = x.zeros_like(unstable)
         flags = x.stack((unstable, terminated, truncated, terminated | truncated), axis=1)[:, :, None]
         source = {key: to_torch(raw[:, cols]) for key, cols in _KEYS.items()}
+        noise = self.sim.observation_noise()
+        if noise is not None:  # the policy's observation only: rewards and falls read the true state
+            source["observation"] = to_torch(raw[:, _KEYS["observation"]] + noise)
         source.update({key: to_torch(flags[:, k]) for k, key in enumerate(_FLAGS)})
         if terminal:
             source["reward"] = to_torch(x.zeros_like(raw[:, :1]))  # the task's transforms pay the reward

@@ -28,7 +28,7 @@ import torch
 from mujoco.batch import Batch, SimulationError
 
 from mol_torchrl.array_namespace import xp
-from mol_torchrl.envs.config import QuadrupedConfig
+from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES, QuadrupedConfig
 from mol_torchrl.envs.model import FEATURE_SENSORS, QuadrupedModel
 from mol_torchrl.envs.scenarios import Scenario
 
@@ -172,7 +172,20 @@ class Simulator(abc.ABC):
         if count:
             self.unstable_total += count
             self.reset(unstable)
+        if self.config.robustness.push_every:
+            self._push(self.steps % self.config.robustness.push_every == 0)
         return unstable
+
+    def _push(self, due) -> None:
+        """Kick the bases of the ``due`` simulations (``Robustness.push_every``)."""
+        raise NotImplementedError(f"{type(self).__name__} has no pushes; the cpu backend has them.")
+
+    def observation_noise(self):
+        """Noise [N, OBSERVATION_DIM] for the policy's observation (``Robustness.observation_noise``),
+        or None when off."""
+        if self.config.robustness.observation_noise == 0:
+            return None
+        raise NotImplementedError(f"{type(self).__name__} has no observation noise; the cpu backend has it.")
 
     def reset(self, mask=None) -> None:
         """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
@@ -220,6 +233,40 @@ class QuadrupedSim(Simulator):
         self._warnings = self.batch.warning  # (N, nwarning, [lastinfo, number]), live
         self.rng = np.random.default_rng(seed)
         self._setup_arrays()
+        robust = config.robustness
+        if robust.friction is not None:  # per-simulation model fields (mujoco.batch's expand)
+            self._friction = self.batch.expand("geom_friction")
+            self._nominal_friction = model.mj.geom_friction[:, 0].copy()
+        if robust.added_mass is not None:
+            self._mass = self.batch.expand("body_mass")
+            self._nominal_mass = float(model.mj.body_mass[model.base_body_id])
+        scales = np.zeros(COLUMNS["last_action"].stop, dtype=np.float32)
+        for name, scale in OBSERVATION_NOISE_SCALES.items():
+            scales[COLUMNS[name]] = scale * robust.observation_noise
+        self._noise_scales = scales
+
+    def _push(self, due: np.ndarray) -> None:
+        ids = np.flatnonzero(due)
+        if ids.size:
+            bound = self.config.robustness.push_velocity
+            self.qvel[ids, :2] += self.rng.uniform(-bound, bound, (ids.size, 2))
+            self.forward(ids)
+
+    def observation_noise(self) -> np.ndarray | None:
+        if self.config.robustness.observation_noise == 0:
+            return None
+        return (self.rng.standard_normal((self.num_envs, self._noise_scales.size)) * self._noise_scales).astype(
+            np.float32)
+
+    def _randomize(self, ids: np.ndarray) -> None:
+        """Friction and base mass of the simulations ``ids``, drawn anew (``Robustness``)."""
+        robust = self.config.robustness
+        if robust.friction is not None:
+            self._friction[ids, :, 0] = self._nominal_friction * self.rng.uniform(*robust.friction, (ids.size, 1))
+        if robust.added_mass is not None:
+            self._mass[ids, self.model.base_body_id] = self._nominal_mass + self.rng.uniform(*robust.added_mass,
+                                                                                             ids.size)
+            self.batch.set_const()  # the derived inertial constants follow the new mass
 
     def _array(self, values: np.ndarray) -> np.ndarray:
         return np.array(values)
@@ -248,6 +295,8 @@ class QuadrupedSim(Simulator):
             joints = self.qpos[np.ix_(ids, m.qpos_idx)] + self.rng.uniform(-noise, noise, (ids.size, 12))
             self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = self.rng.uniform(-noise, noise, (ids.size, self.qvel.shape[1]))
+        if self.config.robustness.friction is not None or self.config.robustness.added_mass is not None:
+            self._randomize(ids)
         self.forward(ids)  # sensors of the new state
 
     def forward(self, ids: np.ndarray | None = None) -> None:

@@ -1,0 +1,92 @@
+"""Sim-to-real options (envs.config.Robustness): each changes what it says and nothing else, is
+seeded, and a run trained with all of them resumes from a checkpoint to the uninterrupted result."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from mol_torchrl.envs import QuadrupedEnv, Robustness
+from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES
+from mol_torchrl.envs.simulator import COLUMNS
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "recipes"))
+
+import ppo_mol  # noqa: E402
+
+
+def zeros(n):
+    return lambda td: td.set("action", torch.zeros(n, 12))
+
+
+def test_friction_is_scaled_per_env_at_reset_within_its_range_and_seeded():
+    nominal = QuadrupedEnv(1, seed=0).quadruped.mj.geom_friction[:, 0]
+    envs = [QuadrupedEnv(64, seed=s, robustness=Robustness(friction=(0.5, 1.5))) for s in (3, 3, 4)]
+    scales = []
+    for env in envs:
+        env.reset()
+        friction = env.sim.batch.expanded("geom_friction")[:, :, 0]
+        scale = friction / nominal
+        assert np.allclose(scale, scale[:, :1])  # one scale per env, every geom
+        assert (scale >= 0.5).all() and (scale <= 1.5).all() and scale[:, 0].std() > 0.2
+        scales.append(scale[:, 0])
+    assert np.array_equal(scales[0], scales[1]) and not np.array_equal(scales[0], scales[2])  # seeded
+    off = QuadrupedEnv(4, seed=3)
+    off.reset()
+    assert off.sim.batch.expanded("geom_friction") is None  # off: the shared model, untouched
+
+
+def test_added_mass_is_on_the_base_and_a_heavier_robot_stands_lower():
+    light = QuadrupedEnv(8, seed=0, robustness=Robustness(added_mass=(0.0, 0.0)))
+    heavy = QuadrupedEnv(8, seed=0, robustness=Robustness(added_mass=(4.0, 4.0)))
+    base = heavy.quadruped.base_body_id
+    heights = []
+    for env in (light, heavy):
+        rollout = env.rollout(150, zeros(8), break_when_any_done=False)
+        heights.append(float(rollout["next", "base_height"][:, -50:].mean()))
+    masses = heavy.sim.batch.expanded("body_mass")
+    assert np.allclose(masses[:, base], light.quadruped.mj.body_mass[base] + 4.0)
+    assert np.allclose(np.delete(masses, base, axis=1), np.delete(light.sim.batch.expanded("body_mass"), base, 1))
+    assert heights[1] < heights[0] - 2e-3, heights  # the servos sag under 4 kg more
+
+
+def test_pushes_kick_the_base_every_k_steps_and_only_then():
+    kwargs = dict(seed=0, reset_noise=0.0)
+    plain = QuadrupedEnv(4, **kwargs).rollout(25, zeros(4), break_when_any_done=False)
+    pushed = QuadrupedEnv(4, robustness=Robustness(push_every=10, push_velocity=0.5), **kwargs).rollout(
+        25, zeros(4), break_when_any_done=False)
+    gap = (pushed["next", "velocity"][..., :2] - plain["next", "velocity"][..., :2]).abs().amax(dim=(0, 2))
+    assert (gap[:9] == 0).all()  # steps 1-9: the same trajectory, bit for bit
+    assert gap[9] > 0.05  # the kick lands after the 10th step
+    kick = (pushed["next", "velocity"][:, 9, :2] - plain["next", "velocity"][:, 9, :2]).norm(dim=-1)
+    assert (kick <= 0.5 * 2**0.5 + 0.02).all()  # within its per-axis bound (world frame; velocity: body frame)
+
+
+def test_observation_noise_has_legged_gyms_scales_and_spares_the_true_state():
+    kwargs = dict(seed=0, reset_noise=0.0)
+    clean = QuadrupedEnv(256, **kwargs).rollout(5, zeros(256), break_when_any_done=False)
+    noisy = QuadrupedEnv(256, robustness=Robustness(observation_noise=1.0), **kwargs).rollout(
+        5, zeros(256), break_when_any_done=False)
+    for key in ("velocity", "base_height", "joint_pos"):  # the true state: the physics is untouched
+        assert torch.equal(noisy["next", key], clean["next", key]), key
+    assert torch.equal(noisy["next", "reward"], clean["next", "reward"])
+    noise = (noisy["next", "observation"] - clean["next", "observation"]).reshape(-1, 45)
+    for name, scale in OBSERVATION_NOISE_SCALES.items():
+        std = float(noise[:, COLUMNS[name]].std())
+        assert std == pytest.approx(scale, rel=0.05, abs=1e-6), name
+
+
+def test_a_run_with_every_option_resumes_to_the_uninterrupted_result(tmp_path):
+    options = ["--friction", "0.6,1.4", "--added-mass=-1,2", "--push-every", "15", "--push-velocity", "0.5",
+               "--obs-noise", "1.0", "--episode-steps", "20"]
+    plain = ppo_mol.main(["--preset", "smoke", "--episode-steps", "20", "--out", str(tmp_path / "plain")])
+    straight = ppo_mol.main(["--preset", "smoke", *options, "--total-simulations", "64", "--out",
+                             str(tmp_path / "straight")])
+    ppo_mol.main(["--preset", "smoke", *options, "--out", str(tmp_path / "resumed")])
+    resumed = ppo_mol.main(["--out", str(tmp_path / "resumed"), "--resume", "--total-simulations", "64"])
+    for key in ("mean_reward_curve", "grid_mean_distance", "population_mean_distance", "eval_curve"):
+        assert resumed[key] == straight[key], key
+    assert straight["mean_reward_curve"][:6] != plain["mean_reward_curve"]  # the options changed training
