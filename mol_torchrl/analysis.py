@@ -94,6 +94,24 @@ def welch_tests(trials: list[dict], metric: str = "grid_mean_distance") -> list[
     return rows
 
 
+def iqm_interval(x: np.ndarray, confidence: float = 0.95, seed: int = 0) -> tuple[float, float, float]:
+    """The interquartile mean of ``x`` with a percentile bootstrap interval: rliable's estimator
+    for few-run comparisons (Agarwal et al., 2021), computed with scipy (rliable itself ships as an
+    sdist with arch and seaborn). With fewer than 3 runs the interval is the range of the values.
+
+    Examples:
+        >>> iqm_interval(np.array([0.1, 0.2, 0.3, 0.4, 10.0]))[0]  # the outlier trimmed
+        0.3
+    """
+    x = np.asarray(x, dtype=float)
+    iqm = float(stats.trim_mean(x, 0.25))
+    if len(x) < 3 or np.ptp(x) == 0:
+        return iqm, float(x.min()), float(x.max())
+    boot = stats.bootstrap((x,), lambda v, axis: stats.trim_mean(v, 0.25, axis=axis), confidence_level=confidence,
+                           n_resamples=2000, method="percentile", random_state=np.random.default_rng(seed))
+    return iqm, float(boot.confidence_interval.low), float(boot.confidence_interval.high)
+
+
 def report(trials: list[dict], title: str) -> str:
     """A markdown report: the summary table and the t-tests on both distances."""
     s = summary(trials)
@@ -105,6 +123,11 @@ def report(trials: list[dict], title: str) -> str:
         n = next(iter(metrics.values()))[2]
         cells = " | ".join(f"{metrics[m][0]:.3f} +- {metrics[m][1]:.3f}" if m in metrics else "-" for m, _ in shown)
         lines.append(f"| {method} | {scenario} | {n} | {cells} |")
+    lines += ["", "## Interquartile mean of the grid distance, 95% bootstrap interval (rliable's estimator)", "",
+              "| method | scenario | n | IQM | interval |", "|---|---|---|---|---|"]
+    for (method, scenario), runs in sorted(group(trials).items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        iqm, low, high = iqm_interval(values(runs, "grid_mean_distance"))
+        lines.append(f"| {method} | {scenario} | {len(runs)} | {iqm:.3f} | [{low:.3f}, {high:.3f}] |")
     for metric, label in METRICS[:2]:
         lines += ["", f"## Welch t-tests on the {label} (lower is better)", "",
                   "| scenario | MOL | baseline | n | MOL mean | baseline mean | error reduction | t | p |",

@@ -102,3 +102,14 @@ def test_presets_cover_the_paper_and_the_ablations():
     assert len(compare.PRESETS["ablation-mutation"]["variants"]) == 6
     assert len(compare.PRESETS["ablation-rollouts"]["variants"]) == 6
     json.dumps(compare.PRESETS)
+
+
+def test_interquartile_mean_and_its_bootstrap_interval():
+    from mol_torchrl.analysis import iqm_interval
+
+    x = np.array([0.9, 0.1, 0.5, 0.3, 5.0, 0.4, 0.2, 0.6])
+    middle = np.sort(x)[2:6]  # 8 runs: drop the lowest and the highest two
+    iqm, low, high = iqm_interval(x)
+    assert iqm == pytest.approx(middle.mean()) and low <= iqm <= high and high < 5.0
+    assert iqm_interval(x) == (iqm, low, high)  # seeded
+    assert iqm_interval(np.array([0.2, 0.4])) == (pytest.approx(0.3), 0.2, 0.4)  # two runs: their range
