@@ -65,6 +65,25 @@ def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: st
     plt.close(fig)
 
 
+VARIANT_LABELS = {"magnitude": "achieved speed factor |normalize(v)| / sqrt(d)",
+                  "progress": "learning progress |r(c) - r(nearest earlier c)|"}
+
+
+def plot_variant(commands: torch.Tensor, values: torch.Tensor, name: str, path: str | Path, title: str = "") -> None:
+    """The last generation's told commands in command space, coloured by what a MOL variant's
+    fitness saw there (``magnitude``: the speed factor; ``progress``: learning progress)."""
+    fig = plt.figure(figsize=(5, 4.5), dpi=120)
+    ax = fig.add_subplot(projection="3d")
+    c, v = commands.detach().cpu(), values.detach().cpu().float()
+    points = ax.scatter(c[:, 0], c[:, 1], c[:, 2], c=v, cmap="viridis", s=18, depthshade=False)
+    fig.colorbar(points, ax=ax, shrink=0.6, label=VARIANT_LABELS.get(name, name))
+    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_curves(curves: dict[str, list[float]], path: str | Path, title: str = "", xlabel: str = "rollout") -> None:
     """Several reward curves on one axis, one per named run."""
     fig, ax = plt.subplots(figsize=(7, 4), dpi=120)

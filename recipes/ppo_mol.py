@@ -43,7 +43,7 @@ from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
-from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve
+from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve, plot_variant
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
 from mol_torchrl.task import REWARD_TERMS, CommandSpace, TrackingRewardConfig, VelocityCommand, batch_reward_terms
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
@@ -419,6 +419,9 @@ def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> N
         adr = (curriculum.low, curriculum.high) if hasattr(curriculum, "low") else None
         stream.log_generation(rollout.generation, curriculum.population(), rollout.fitness, adr_range=adr,
                               simulations=simulations)
+        variant = getattr(curriculum, "fitness", None)
+        if variant is not None and variant.last is not None:
+            stream.log_variant(variant.name, rollout.fitness, variant.last, simulations=simulations)
         ids = tracker.env_ids
         batch = rollout.batch
         stream.log_gait(step - qpos.shape[1], qpos, batch["command"][ids, 0].cpu().numpy(),
@@ -462,6 +465,10 @@ def final_metrics(run: Run, timer: Timer) -> dict:
     # rank, and crowding within a front (with four objectives most of a population is rank 0)
     ranks = front_order(population["objectives"]) if "objectives" in population.keys() else population.get("rank", None)
     plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum} population")
+    variant = getattr(run.curriculum, "fitness", None)
+    if variant is not None and variant.last is not None:  # what the variant's fitness saw, last generation
+        plot_variant(variant.last_commands, variant.last, variant.name, out / "variant.png",
+                     title=f"{cfg.curriculum}: the last generation's {variant.name}")
     return metrics
 
 

@@ -106,3 +106,42 @@ def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():
     order = torch.tensor([row[tuple(c.tolist())] for c in kept["command"]])
     assert torch.allclose(kept["objectives"], expected[order])
     assert "fitness" in curriculum.state_dict()
+
+
+@pytest.mark.parametrize("variant", ["magnitude", "progress"])
+def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant):
+    """A run of nsga2+VARIANT records, per generation, each told command's factor (magnitude: the
+    achieved speed factor, which pulls the projected points inside the unit sphere by exactly that
+    much) or learning progress, and writes variant.png; the paper's nsga2 writes neither."""
+    import sys
+    from pathlib import Path
+
+    import numpy as np
+    from rerun.chunk import RrdReader
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+    import ppo_mol
+
+    recording = tmp_path / "run.rrd"
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", f"nsga2+{variant}",
+                  "--rerun", f"save:{recording}", "--out", str(tmp_path / "run")])
+    points = {}
+    for chunk in RrdReader(str(recording)).stream():
+        batch = chunk.to_record_batch()
+        for name in ("Points3D:positions", "Points3D:labels"):
+            if name in batch.schema.names:
+                points.setdefault((chunk.entity_path, name), []).extend(batch.column(name).to_pylist())
+    positions = points[(f"/objective_space/{variant}", "Points3D:positions")]
+    labels = points[(f"/objective_space/{variant}", "Points3D:labels")]
+    assert len(positions) == 3 and all(len(p) == 8 for p in positions)  # smoke: 3 generations of 8
+    assert len(points[(f"/command_space/{variant}", "Points3D:positions")]) == 3
+    values = np.array([float(label.split()[-1]) for label in labels[-1]])
+    norms = np.linalg.norm(np.array(positions[-1]), axis=1)
+    if variant == "magnitude":
+        assert np.allclose(norms, values, atol=6e-3)  # radius = the speed factor (labels: 2 decimals)
+        assert (norms < 1).all()
+    else:
+        assert np.allclose(norms, 1, atol=1e-4) and (values >= 0).all()  # on the sphere, coloured by progress
+    assert (tmp_path / "run" / "variant.png").is_file()
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "paper")])
+    assert not (tmp_path / "paper" / "variant.png").exists()

@@ -48,11 +48,13 @@ class MagnitudeFitness:
 
     def __init__(self, space: CommandSpace):
         self.objective_space = ObjectiveSpace(space.dim, space)
+        self.last: torch.Tensor | None = None  # each told command's factor, for the viewer and the PNG
 
     def __call__(self, told: TensorDict) -> torch.Tensor:
         velocity = told["velocity"]
         speed = self.objective_space.space.normalize(velocity.double()).norm(dim=-1) / math.sqrt(velocity.shape[-1])
         objectives = self.objective_space.fitness(velocity, told["positive"])
+        self.last, self.last_commands = speed.clamp(max=1.0).float().cpu(), told["command"].float().cpu()
         return objectives * speed.clamp(max=1.0).unsqueeze(-1).to(objectives.dtype)
 
     def state_dict(self) -> dict:
@@ -73,6 +75,7 @@ class LearningProgress:
         self.objective_space = ObjectiveSpace(space.dim, space)
         self.commands: torch.Tensor | None = None  # every command told, normalised
         self.positive: torch.Tensor | None = None
+        self.last: torch.Tensor | None = None  # each told command's progress, for the viewer and the PNG
 
     def progress(self, command: torch.Tensor, positive: torch.Tensor) -> torch.Tensor:
         """ALP of each command against the archive (the positive reward where the archive is empty)."""
@@ -85,6 +88,7 @@ class LearningProgress:
     def __call__(self, told: TensorDict) -> torch.Tensor:
         positive = told["positive"].reshape(-1)
         alp = self.progress(told["command"], positive)
+        self.last, self.last_commands = alp.float().cpu(), told["command"].float().cpu()
         normalised = self.objective_space.space.normalize(told["command"].double()).float().cpu()
         self.commands = normalised if self.commands is None else torch.cat((self.commands, normalised))
         self.positive = positive.float().cpu() if self.positive is None else torch.cat(

@@ -153,6 +153,26 @@ class RerunStream:
             self.rec.log("command_space/adr_range", rr.Boxes3D(mins=[low], sizes=[high - low], colors=[255, 170, 0]))
 
     @_never_raises
+    def log_variant(self, name: str, fitness, values, simulations: int | None = None) -> None:
+        """What a MOL variant's fitness saw per told command (``magnitude``: the achieved speed
+        factor, ``progress``: learning progress), coloured low (purple) to high (yellow): in the
+        objective space (``magnitude``: the projected points pulled in by their factor, so the
+        sphere's inside shows the magnitudes Algorithm 1 drops) and in command space."""
+        if simulations is not None:
+            self.rec.set_time("simulations", sequence=int(simulations))
+        import matplotlib
+
+        v = np.asarray(values, dtype=float).reshape(-1)
+        colours = (matplotlib.colormaps["viridis"](v / max(float(v.max()), 1e-9))[:, :3] * 255).astype(np.uint8)
+        projected = self.objective_space.project(fitness["velocity"].cpu()).float().numpy()[:, :3]
+        if name == "magnitude":
+            projected = projected * v[:, None]
+        labels = [f"{name} {x:.2f}" for x in v]
+        self.rec.log(f"objective_space/{name}", rr.Points3D(projected, colors=colours, radii=0.02, labels=labels))
+        command = fitness["command"].detach().cpu().float().numpy()
+        self.rec.log(f"command_space/{name}", rr.Points3D(command, colors=colours, radii=0.01, labels=labels))
+
+    @_never_raises
     def log_scalars(self, step: int, values: dict[str, float], timeline: str = "simulations") -> None:
         """Scalars under ``/training/...`` (``reward/total``, ``metrics/...``, ``loss/...``)."""
         self.rec.set_time(timeline, sequence=int(step))
