@@ -1,7 +1,9 @@
 """A real browser: serve the Rerun web viewer on localhost, open it in headless Chromium, and
 check the screenshot shows the population view (its Pareto-rank colours)."""
 
+import os
 import shutil
+import signal
 import socket
 from pathlib import Path
 
@@ -9,7 +11,7 @@ import numpy as np
 import pytest
 import torch
 
-from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace
+from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, front_order
 from mol_torchrl.viz import RerunStream, rank_colors
 
 CHROMIUM = shutil.which("chromium")
@@ -39,16 +41,29 @@ def screenshot(url: str, path: Path) -> Path:
     return path
 
 
-def first_front_pixels(shot: Path) -> int:
-    """Pixels of the first Pareto front's colour in the top-left (command-space) view of a
-    rendered UI (not a blank loading screen)."""
+def population_pixels(shot: Path, colours: np.ndarray) -> int:
+    """Pixels of the population's colours (as logged: rank, then crowding within the front) in the
+    top-left (command-space) view of a rendered UI (not a blank loading screen)."""
     import matplotlib.image
 
     image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
     assert len(np.unique(image.reshape(-1, 3), axis=0)) > 500, f"not a rendered UI ({shot})"
-    rank0 = rank_colors(np.array([0, 1]))[0]
     command_view = image[60:450, :580]
-    return int((np.abs(command_view - rank0).sum(-1) < 60).sum())
+    distance = np.abs(command_view[:, :, None, :] - np.unique(colours, axis=0)[None, None].astype(int)).sum(-1)
+    return int((distance.min(-1) < 40).sum())
+
+
+def logged_population_colours(recording: Path) -> np.ndarray:
+    """The RGB colours of the last population a recording logged in command space."""
+    from rerun.chunk import RrdReader
+
+    packed = []
+    for chunk in RrdReader(str(recording)).stream():
+        if chunk.entity_path == "/command_space/population":
+            batch = chunk.to_record_batch()
+            if "Points3D:colors" in batch.schema.names:
+                packed = batch.column("Points3D:colors").to_pylist()[-1]
+    return np.array([[(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255] for c in packed])
 
 
 def test_web_viewer_shows_the_population(tmp_path):
@@ -63,7 +78,8 @@ def test_web_viewer_shows_the_population(tmp_path):
         stream.log_generation(generation, curriculum.population(), fitness=pop, simulations=50 * (generation + 1))
     stream.flush()
     shot = screenshot(stream.url, Path(tmp_path) / "viewer.png")
-    assert first_front_pixels(shot) > 200, f"too few of the first front's pixels in the command-space view ({shot})"
+    colours = rank_colors(front_order(curriculum.population()["objectives"]).numpy())
+    assert population_pixels(shot, colours) > 200, f"too few of the population's pixels in command space ({shot})"
 
 
 def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
@@ -80,12 +96,17 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
                    stdout=subprocess.DEVNULL)
     web, grpc = free_port(), free_port()
     rerun = Path(sys.executable).with_name("rerun")
+    # its own session: the entry point starts the viewer binary as a child, and both must go
     server = subprocess.Popen([str(rerun), "--serve-web", "--web-viewer-port", str(web), "--port", str(grpc),
-                               str(recording)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                               str(recording)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
     try:
         time.sleep(3)
         url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy"
         shot = screenshot(url, tmp_path / "replay.png")
     finally:
-        server.kill()
-    assert first_front_pixels(shot) > 100, f"the population does not show in the command-space view ({shot})"
+        os.killpg(server.pid, signal.SIGKILL)
+        server.wait()
+    colours = logged_population_colours(recording)
+    assert len(colours) == 8  # smoke: a population of 8
+    assert population_pixels(shot, colours) > 100, f"the population does not show in command space ({shot})"
