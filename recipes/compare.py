@@ -176,7 +176,10 @@ def write_report_section(section: str, out: Path, text: str, argv: list[str]) ->
         for name in ("eval_curves", "grid_mean_distance", "grid_falls"):
             if (out / "figures" / f"{name}.png").exists():
                 pictures += f"\n\n![{name}]({out.relative_to(benchmarks)}/figures/{name}.png)"
-    body = "Written by recipes/compare.py from the trials' metrics.json.\n\n" + text.split("\n", 1)[1] + pictures
+    title, rest = text.split("\n", 1)
+    partial = title[title.index("(partial"):] if "(partial" in title else ""  # say so, in the section too
+    body = f"Written by recipes/compare.py from the trials' metrics.json{' ' + partial if partial else ''}.\n\n" + rest
+    body += pictures
     write_section(section, body, command="python recipes/compare.py " + " ".join(argv))
 
 
