@@ -113,3 +113,13 @@ def test_interquartile_mean_and_its_bootstrap_interval():
     assert iqm == pytest.approx(middle.mean()) and low <= iqm <= high and high < 5.0
     assert iqm_interval(x) == (iqm, low, high)  # seeded
     assert iqm_interval(np.array([0.2, 0.4])) == (pytest.approx(0.3), 0.2, 0.4)  # two runs: their range
+
+
+def test_a_partial_report_says_so_in_its_readme_section(monkeypatch, tmp_path):
+    written = {}
+    monkeypatch.setattr(compare, "write_section", lambda name, body, command: written.update(name=name, body=body))
+    text = "# Comparison quick (partial: 4 of 8 trials finished)\n\n4 trials.\n"
+    compare.write_report_section("compare_quick", tmp_path, text, ["--preset", "quick", "--report-only"])
+    assert written["name"] == "compare_quick"
+    assert written["body"].startswith("Written by recipes/compare.py from the trials' metrics.json "
+                                      "(partial: 4 of 8 trials finished).\n\n") and "4 trials." in written["body"]
