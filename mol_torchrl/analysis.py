@@ -124,7 +124,7 @@ def report(trials: list[dict], title: str) -> str:
         cells = " | ".join(f"{metrics[m][0]:.3f} +- {metrics[m][1]:.3f}" if m in metrics else "-" for m, _ in shown)
         lines.append(f"| {method} | {scenario} | {n} | {cells} |")
     lines += ["", "## Interquartile mean of the grid distance, 95% bootstrap interval (rliable's estimator)", "",
-              "| method | scenario | n | IQM | interval |", "|---|---|---|---|---|"]
+              "| method | scenario | n | IQM | interval (n < 3: the range) |", "|---|---|---|---|---|"]
     for (method, scenario), runs in sorted(group(trials).items(), key=lambda kv: (kv[0][1], kv[0][0])):
         iqm, low, high = iqm_interval(values(runs, "grid_mean_distance"))
         lines.append(f"| {method} | {scenario} | {len(runs)} | {iqm:.3f} | [{low:.3f}, {high:.3f}] |")

@@ -90,3 +90,25 @@ def test_a_run_with_every_option_resumes_to_the_uninterrupted_result(tmp_path):
     for key in ("mean_reward_curve", "grid_mean_distance", "population_mean_distance", "eval_curve"):
         assert resumed[key] == straight[key], key
     assert straight["mean_reward_curve"][:6] != plain["mean_reward_curve"]  # the options changed training
+
+
+def test_a_partial_reset_redraws_only_the_reset_envs_and_leaves_the_others_alone():
+    options = Robustness(friction=(0.5, 1.5), added_mass=(-1.0, 3.0))
+    twins = [QuadrupedEnv(4, seed=7, robustness=options) for _ in range(2)]
+    for env in twins:
+        env.reset()
+        for _ in range(5):
+            env.sim.step(np.zeros((4, 12)))
+    reset, untouched = twins
+    before = {name: reset.sim.batch.expanded(name).copy() for name in ("geom_friction", "body_mass")}
+    reset.sim.reset(np.array([True, False, False, False]))
+    for name, old in before.items():
+        new = reset.sim.batch.expanded(name)
+        assert not np.array_equal(new[0], old[0]) and np.array_equal(new[1:], old[1:]), name
+    for _ in range(10):
+        for env in twins:
+            env.sim.step(np.zeros((4, 12)))
+    assert np.array_equal(reset.sim.qpos[1:], untouched.sim.qpos[1:])  # the others' physics, bit for bit
+    with pytest.raises(ValueError, match="the base weighs"):
+        QuadrupedEnv(1, robustness=Robustness(added_mass=(-50.0, 0.0)))
+

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -113,7 +114,9 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
         if torch.device(device).type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
-        self.robot = get_robot(robot if model_path is None else Path(model_path))
+        self.robot = get_robot(robot)
+        if model_path is not None:  # the robot's names and constants, another model file
+            self.robot = dataclasses.replace(self.robot, model_path=Path(model_path))
         self.config = QuadrupedConfig(
             control_period=control_period, timestep=timestep, episode_steps=episode_steps,
             action_scale=self.robot.action_scale if action_scale is None else action_scale,

@@ -6,8 +6,8 @@ height the tracking reward holds the base at. ``"quadruped"`` is the project's o
 ``"go2"`` is MuJoCo Menagerie's Unitree Go2, shipped trimmed of its visual meshes
 (``assets/go2/go2.xml`` says what changed), its torque motors turned into position servos at
 load with MuJoCo Playground's Go1 joystick gains (kp 35 N m/rad, kv 0.5 N m s/rad). Any other
-MJCF by path: :func:`get_robot` gives it the canonical names and takes its constants from the
-model (the reward's height: the keyframe's base height).
+MJCF by path: :func:`get_robot` gives it the canonical names, the default action scale (0.5) and
+fall height (0.12 m), and the reward's height from the model (the keyframe's base height).
 
 Examples:
     >>> from mol_torchrl.envs.robots import get_robot

@@ -172,8 +172,8 @@ class Simulator(abc.ABC):
         if count:
             self.unstable_total += count
             self.reset(unstable)
-        if self.config.robustness.push_every:
-            self._push(self.steps % self.config.robustness.push_every == 0)
+        if self.config.robustness.push_every:  # not a fresh start (a step count of 0: just reset)
+            self._push((self.steps % self.config.robustness.push_every == 0) & (self.steps > 0))
         return unstable
 
     def _push(self, due) -> None:
@@ -240,6 +240,9 @@ class QuadrupedSim(Simulator):
         if robust.added_mass is not None:
             self._mass = self.batch.expand("body_mass")
             self._nominal_mass = float(model.mj.body_mass[model.base_body_id])
+            if robust.added_mass[0] <= -self._nominal_mass:
+                raise ValueError(f"added_mass={robust.added_mass}: the base weighs {self._nominal_mass:.2f} kg; "
+                                 "expected a low bound above minus that.")
         scales = np.zeros(COLUMNS["last_action"].stop, dtype=np.float32)
         for name, scale in OBSERVATION_NOISE_SCALES.items():
             scales[COLUMNS[name]] = scale * robust.observation_noise
@@ -266,7 +269,7 @@ class QuadrupedSim(Simulator):
         if robust.added_mass is not None:
             self._mass[ids, self.model.base_body_id] = self._nominal_mass + self.rng.uniform(*robust.added_mass,
                                                                                              ids.size)
-            self.batch.set_const()  # the derived inertial constants follow the new mass
+            self.batch.set_const(ids)  # the derived inertial constants follow the new mass
 
     def _array(self, values: np.ndarray) -> np.ndarray:
         return np.array(values)

@@ -22,6 +22,7 @@ Examples:
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import gymnasium
@@ -76,7 +77,9 @@ class QuadrupedGymEnv(gymnasium.Env):
         render_mode: str | None = None,
     ):
         self.scenario = get_scenario(scenario)
-        self.robot = get_robot(robot if model_path is None else Path(model_path))
+        self.robot = get_robot(robot)
+        if model_path is not None:  # the robot's names and constants, another model file
+            self.robot = dataclasses.replace(self.robot, model_path=Path(model_path))
         self.config = QuadrupedConfig(
             control_period=control_period, timestep=timestep, episode_steps=episode_steps,
             action_scale=self.robot.action_scale if action_scale is None else action_scale,
