@@ -109,4 +109,5 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
         server.wait()
     colours = logged_population_colours(recording)
     assert len(colours) == 8  # smoke: a population of 8
-    assert population_pixels(shot, colours) > 100, f"the population does not show in command space ({shot})"
+    # 8 small points: tens of pixels (a replay opened on a timeline without them shows none)
+    assert population_pixels(shot, colours) > 30, f"the population does not show in command space ({shot})"
