@@ -17,8 +17,10 @@ $(STAMP): pyproject.toml
 train: $(STAMP)
 	$(PY) recipes/ppo_mol.py $(ARGS)
 
+# one worker a core (tests are mostly single-threaded subprocess runs); the Ray tests, which kill
+# Ray workers by name, share one worker, as do the two browser tests
 test: $(STAMP)
-	$(PY) -m pytest -q $(ARGS)
+	$(PY) -m pytest -q -n auto --dist loadgroup $(ARGS)
 
 bench: $(STAMP)
 	$(PY) benchmarks/env_throughput.py

@@ -25,8 +25,11 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def screenshot(url: str, path: Path) -> Path:
-    """Open ``url`` in headless Chromium, wait for the wasm viewer to load, capture the page."""
+def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float = 75) -> Path:
+    """Open ``url`` in headless Chromium and capture the page until ``shows`` (the screenshot's
+    path) is true or ``timeout_s`` has passed; the last capture stays at ``path``. The 43 MB wasm
+    viewer loads for tens of seconds, and a capture of its software-rendered canvas takes up to 15 s
+    here: a slow machine gets more time, not a false failure."""
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(
             executable_path=CHROMIUM,
@@ -35,8 +38,14 @@ def screenshot(url: str, path: Path) -> Path:
         )
         page = browser.new_page(viewport={"width": 1600, "height": 900})
         page.goto(url)
-        page.wait_for_timeout(45_000)  # the 43 MB wasm viewer loads for tens of seconds
-        page.screenshot(path=str(path))
+        page.wait_for_timeout(25_000)
+        for _ in range(int((timeout_s - 25) // 5) - 1):
+            page.screenshot(path=str(path))
+            if shows(path):
+                break
+            page.wait_for_timeout(5_000)
+        else:
+            page.screenshot(path=str(path))
         browser.close()
     return path
 
@@ -47,7 +56,8 @@ def population_pixels(shot: Path, colours: np.ndarray) -> int:
     import matplotlib.image
 
     image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
-    assert len(np.unique(image.reshape(-1, 3), axis=0)) > 500, f"not a rendered UI ({shot})"
+    if len(np.unique(image.reshape(-1, 3), axis=0)) <= 500:
+        return 0  # not a rendered UI (a blank loading screen)
     command_view = image[60:450, :580]
     distance = np.abs(command_view[:, :, None, :] - np.unique(colours, axis=0)[None, None].astype(int)).sum(-1)
     return int((distance.min(-1) < 40).sum())
@@ -66,6 +76,7 @@ def logged_population_colours(recording: Path) -> np.ndarray:
     return np.array([[(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255] for c in packed])
 
 
+@pytest.mark.xdist_group("browser")  # one headless Chromium at a time
 def test_web_viewer_shows_the_population(tmp_path):
     stream = RerunStream("serve", web_port=free_port(), grpc_port=free_port())
     curriculum, objectives = NSGA2Curriculum(population_size=50, seed=0), ObjectiveSpace()
@@ -77,11 +88,12 @@ def test_web_viewer_shows_the_population(tmp_path):
         curriculum.tell(pop)
         stream.log_generation(generation, curriculum.population(), fitness=pop, simulations=50 * (generation + 1))
     stream.flush()
-    shot = screenshot(stream.url, Path(tmp_path) / "viewer.png")
     colours = rank_colors(front_order(curriculum.population()["objectives"]).numpy())
+    shot = screenshot(stream.url, Path(tmp_path) / "viewer.png", lambda shot: population_pixels(shot, colours) > 200)
     assert population_pixels(shot, colours) > 200, f"too few of the population's pixels in command space ({shot})"
 
 
+@pytest.mark.xdist_group("browser")  # one headless Chromium at a time
 def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     """A recording saved by an actual training run (the recipe's smoke preset), served from its
     .rrd file as a user replays it, opens on a timeline where the population shows."""
@@ -100,14 +112,14 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     server = subprocess.Popen([str(rerun), "--serve-web", "--web-viewer-port", str(web), "--port", str(grpc),
                                str(recording)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True)
+    colours = logged_population_colours(recording)
+    assert len(colours) == 8  # smoke: a population of 8
     try:
         time.sleep(3)
         url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy"
-        shot = screenshot(url, tmp_path / "replay.png")
+        shot = screenshot(url, tmp_path / "replay.png", lambda shot: population_pixels(shot, colours) > 30)
     finally:
         os.killpg(server.pid, signal.SIGKILL)
         server.wait()
-    colours = logged_population_colours(recording)
-    assert len(colours) == 8  # smoke: a population of 8
     # 8 small points: tens of pixels (a replay opened on a timeline without them shows none)
     assert population_pixels(shot, colours) > 30, f"the population does not show in command space ({shot})"

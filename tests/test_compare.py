@@ -23,6 +23,7 @@ def per_seed(trials):
             for t in trials}
 
 
+@pytest.mark.xdist_group("ray")  # see tests/test_compare_faults.py: its Ray test kills Ray workers by name
 def test_tiny_grid_local_and_ray_give_the_same_numbers(tmp_path):
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
     local = compare.main([*TINY, "--out", str(tmp_path / "local"), "--workers", "2"])

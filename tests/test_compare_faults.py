@@ -47,14 +47,15 @@ def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: flo
         time.sleep(0.05)
 
 
-def reference(tmp_path: Path) -> dict:
-    """The trial, uninterrupted."""
-    trials = compare.main(grid(tmp_path / "reference"))
+@pytest.fixture(scope="module")
+def expected(tmp_path_factory) -> dict:
+    """The trial, uninterrupted (once for both tests)."""
+    trials = compare.main(grid(tmp_path_factory.mktemp("reference")))
     return trials[0]["metrics"]
 
 
-def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path):
-    expected = reference(tmp_path)
+@pytest.mark.xdist_group("ray")  # with the Ray tests: the reference fixture is computed once
+def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, expected):
     out = tmp_path / "faulty"
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
@@ -69,9 +70,9 @@ def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path):
         assert trials[0]["metrics"][key] == expected[key], key
 
 
-def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path):
+@pytest.mark.xdist_group("ray")  # it kills Ray workers by name: no other Ray test beside it
+def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path, expected):
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
-    expected = reference(tmp_path)
     out = tmp_path / "ray"
     finished = out / "trials" / "nsga2-nominal-seed1"
     compare.main([*grid(out, seeds=("1",))])  # a finished trial, before the faulty run

@@ -85,6 +85,13 @@ def test_unavailable_device_or_backend_is_refused():
             QuadrupedEnv(2, backend="warp", device="cuda")
 
 
+def test_robustness_options_are_refused_on_the_warp_backend():
+    from mol_torchrl.envs import Robustness
+
+    with pytest.raises(ValueError, match="push_every=10.*WarpQuadrupedSim has no robustness options"):
+        QuadrupedEnv(2, backend="warp", device="cpu", robustness=Robustness(push_every=10, push_velocity=0.5))
+
+
 def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):
     import sys
     from pathlib import Path
@@ -92,7 +99,10 @@ def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
     import ppo_mol
 
-    metrics = ppo_mol.main(["--preset", "smoke", "--backend", "warp", "--device", "cpu", "--out", str(tmp_path)])
+    # 10-step episodes, no evaluations during training: warp on the CPU steps slowly; the final
+    # evaluation on the grid still runs on it
+    metrics = ppo_mol.main(["--preset", "smoke", "--backend", "warp", "--device", "cpu", "--episode-steps", "10",
+                            "--eval-every", "0", "--out", str(tmp_path)])
     assert metrics["simulations"] == 48 and (tmp_path / "metrics.json").exists()
     assert 0 < metrics["grid_mean_distance"] < 2 * metrics["standing_still_distance"]
 

@@ -96,10 +96,17 @@ class Simulator(abc.ABC):
             scenario's joint confinements are already in it.
         num_envs: number of simulations.
         scenario: the scenario, whose action dead zone is applied here.
-        config: substeps, action scale, reset noise and the fall rule.
+        config: substeps, action scale, reset noise, the fall rule and the robustness options.
     """
 
+    # a backend that implements ``config.robustness`` (pushes, friction and mass at reset,
+    # observation noise) says so; any other refuses a config that asks for them
+    supports_robustness = False
+
     def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig):
+        if config.robustness.enabled and not self.supports_robustness:
+            raise ValueError(f"robustness={config.robustness}: {type(self).__name__} has no robustness options "
+                             "yet; use backend='cpu'.")
         self.model, self.num_envs, self.scenario, self.config = model, num_envs, scenario, config
         self.substeps = config.substeps
         self._min_up_z = math.cos(math.radians(config.fall_tilt_degrees))
@@ -177,15 +184,13 @@ class Simulator(abc.ABC):
         return unstable
 
     def _push(self, due) -> None:
-        """Kick the bases of the ``due`` simulations (``Robustness.push_every``)."""
-        raise NotImplementedError(f"{type(self).__name__} has no pushes; the cpu backend has them.")
+        """Kick the bases of the ``due`` simulations (``Robustness.push_every``): a backend with
+        ``supports_robustness`` overrides it (the constructor refuses pushes to any other)."""
 
     def observation_noise(self):
         """Noise [N, OBSERVATION_DIM] for the policy's observation (``Robustness.observation_noise``),
-        or None when off."""
-        if self.config.robustness.observation_noise == 0:
-            return None
-        raise NotImplementedError(f"{type(self).__name__} has no observation noise; the cpu backend has it.")
+        or None when off (always, on a backend without ``supports_robustness``)."""
+        return None
 
     def reset(self, mask=None) -> None:
         """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
@@ -217,6 +222,8 @@ class QuadrupedSim(Simulator):
         nthread: threads of MuJoCo's pool (0: all cores).
         seed: seed of the reset noise (numpy's generator).
     """
+
+    supports_robustness = True
 
     def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig,
                  *, nthread: int = 0, seed: int | None = None):

@@ -77,9 +77,6 @@ class WarpQuadrupedSim(Simulator):
         nconmax: int = 48,
         njmax: int = 192,
     ):
-        if config.robustness.enabled:
-            raise ValueError(f"robustness={config.robustness}: the warp backend has no robustness options yet; "
-                             "use backend='cpu'.")
         super().__init__(model, num_envs, scenario, config)
         wp, mjw = import_warp()
         self._wp, self._mjw = wp, mjw
