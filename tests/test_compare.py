@@ -15,7 +15,8 @@ import compare  # noqa: E402
 
 from mol_torchrl.analysis import report, summary, welch_tests  # noqa: E402
 
-TINY = ["--methods", "nsga2", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke"]
+SHORT = ["--trial-preset", "smoke", "--trial-args", "--episode-steps 10"]  # what the plumbing needs
+TINY = ["--methods", "nsga2", "--scenarios", "nominal", "--seeds", "0", "1", *SHORT]
 
 
 def per_seed(trials):
@@ -40,8 +41,7 @@ def test_tiny_grid_local_and_ray_give_the_same_numbers(tmp_path):
 
 
 def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path):
-    args = ["--methods", "random", "--scenarios", "nominal", "--seeds", "0", "1", "--trial-preset", "smoke",
-            "--out", str(tmp_path)]
+    args = ["--methods", "random", "--scenarios", "nominal", "--seeds", "0", "1", *SHORT, "--out", str(tmp_path)]
     first = compare.main(args)
     finished = tmp_path / "trials" / "random-nominal-seed0" / "metrics.json"
     stamp = finished.stat().st_mtime_ns

@@ -92,7 +92,9 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
     final metrics equal an uninterrupted run's. Kill times are drawn around the time an
     uninterrupted run takes to write its first checkpoint (startup and a generation), so that they
     land before, during and after checkpoint writes whatever this machine's speed, and most
-    attempts end killed before the run could finish."""
+    attempts end killed before the run could finish; every other kill waits for a checkpoint to
+    exist first (a loaded machine, slower than the reference's, would otherwise kill every attempt
+    before its first checkpoint)."""
     args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--seed", "5"]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
@@ -127,8 +129,13 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
             out = tmp_path / f"killed-{runs}"
         proc = launch(out, resume=CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None)
         if kills < 20:
+            delay = rng.uniform(0.2, 1.2) * first
             try:
-                proc.wait(timeout=rng.uniform(0.2, 1.2) * first)
+                if kills % 2:  # every other kill once a checkpoint exists, however loaded the machine
+                    while proc.poll() is None and CheckpointRotation(out / "checkpoints", keep_last=2).latest() is None:
+                        time.sleep(0.02)
+                    delay -= 0.2 * first
+                proc.wait(timeout=delay)
             except subprocess.TimeoutExpired:
                 kills_after_a_checkpoint += CheckpointRotation(out / "checkpoints", keep_last=2).latest() is not None
                 proc.send_signal(signal.SIGKILL)
