@@ -152,7 +152,8 @@ def main(argv=None) -> list[dict]:
     title = f"Comparison {args.preset or ''}".strip()
     if args.report_only:
         trials = finished_trials(jobs)
-        title += f" (partial: {len(trials)} of {len(jobs)} trials finished)"
+        if len(trials) < len(jobs):
+            title += f" (partial: {len(trials)} of {len(jobs)} trials finished)"
         if not trials:
             parser.error(f"--report-only: none of the {len(jobs)} trials under {out} has finished.")
     else:
