@@ -457,6 +457,7 @@ def final_metrics(run: Run, timer: Timer) -> dict:
         "wall_time_s": time.perf_counter() - timer.start,
         "time_share": timer.shares(),
         "unstable_resets": run.env.base_env.unstable_total,
+        "peak_rss_mb": peak_rss_mb(),  # this process's (a resumed run: since its resume)
     }
     write_atomically(out / "metrics.json", json.dumps(metrics, indent=2))  # its presence means "finished"
     title = f"{cfg.curriculum} / {cfg.scenario}"
@@ -528,6 +529,15 @@ def prepare_out(cfg: Config) -> Path:
     except OSError as err:
         refuse("ppo_mol.py", f"--out {cfg.out!r}: cannot write there ({err.strerror or err}).")
     return out
+
+
+def peak_rss_mb() -> float:
+    """The peak resident memory of this process, MiB (Linux reports KiB, macOS bytes)."""
+    import resource
+    import sys
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return round(peak / (1024**2 if sys.platform == "darwin" else 1024), 1)
 
 
 class Timer:

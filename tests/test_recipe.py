@@ -39,6 +39,7 @@ def test_smoke_writes_every_output(tmp_path):
         assert key in saved
     assert saved["simulations"] == 48 and len(saved["mean_reward_curve"]) == 6
     assert 0 < saved["grid_mean_distance"] < 3 and 0 <= saved["quadrant_density"] <= 1
+    assert 100 < saved["peak_rss_mb"] < 8000  # torch, torchrl and MuJoCo loaded: hundreds of MiB
     assert metrics["grid_mean_distance"] == saved["grid_mean_distance"]
     config = json.loads((tmp_path / "config.json").read_text())
     assert config["preset"] == "smoke" and config["control_period"] == 0.02

@@ -54,15 +54,30 @@ def test_added_mass_is_on_the_base_and_a_heavier_robot_stands_lower():
 
 
 def test_pushes_kick_the_base_every_k_steps_and_only_then():
+    """A pushed simulation and a plain twin start every step from the same state (copied over),
+    so the gap after each step is that step's kick alone: horizontal base velocity, after steps
+    10, 20 and 30 only, fresh draws each time, within the bound."""
     kwargs = dict(seed=0, reset_noise=0.0)
-    plain = QuadrupedEnv(4, **kwargs).rollout(25, zeros(4), break_when_any_done=False)
-    pushed = QuadrupedEnv(4, robustness=Robustness(push_every=10, push_velocity=0.5), **kwargs).rollout(
-        25, zeros(4), break_when_any_done=False)
-    gap = (pushed["next", "velocity"][..., :2] - plain["next", "velocity"][..., :2]).abs().amax(dim=(0, 2))
-    assert (gap[:9] == 0).all()  # steps 1-9: the same trajectory, bit for bit
-    assert gap[9] > 0.05  # the kick lands after the 10th step
-    kick = (pushed["next", "velocity"][:, 9, :2] - plain["next", "velocity"][:, 9, :2]).norm(dim=-1)
-    assert (kick <= 0.5 * 2**0.5 + 0.02).all()  # within its per-axis bound (world frame; velocity: body frame)
+    pushed = QuadrupedEnv(4, robustness=Robustness(push_every=10, push_velocity=0.5), **kwargs).sim
+    plain = QuadrupedEnv(4, **kwargs).sim
+    pushed.reset(), plain.reset()
+    action = np.zeros((4, 12))
+    kicks = {}
+    for step in range(1, 36):
+        for name in ("qpos", "qvel"):
+            getattr(plain, name)[:] = getattr(pushed, name)
+        plain.forward()
+        pushed.step(action), plain.step(action)
+        gap = pushed.qvel - plain.qvel
+        assert np.abs(gap[:, 2:]).max() < 1e-6, step  # nothing but the base's horizontal velocity
+        if step % 10:
+            assert np.abs(gap[:, :2]).max() < 1e-6, step  # no kick between kicks
+        else:
+            kicks[step] = gap[:, :2]
+    assert sorted(kicks) == [10, 20, 30]
+    for kick in kicks.values():
+        assert np.abs(kick).max() <= 0.5 + 1e-6 and np.abs(kick).max() > 0.05  # within its per-axis bound
+    assert not np.allclose(kicks[10], kicks[20]) and not np.allclose(kicks[20], kicks[30])  # drawn anew
 
 
 def test_observation_noise_has_legged_gyms_scales_and_spares_the_true_state():

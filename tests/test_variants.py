@@ -143,5 +143,11 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
     else:
         assert np.allclose(norms, 1, atol=1e-4) and (values >= 0).all()  # on the sphere, coloured by progress
     assert (tmp_path / "run" / "variant.png").is_file()
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "paper")])
+    paper = tmp_path / "paper.rrd"
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--rerun", f"save:{paper}",
+                  "--out", str(tmp_path / "paper")])
     assert not (tmp_path / "paper" / "variant.png").exists()
+    entities = {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
+    assert "/objective_space/achieved" in entities  # recorded, but no variant's view
+    views = {f"/{space}/{v}" for space in ("objective_space", "command_space") for v in ("magnitude", "progress")}
+    assert not views & entities, views & entities

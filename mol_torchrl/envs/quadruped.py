@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import os
 from collections.abc import Sequence
 from pathlib import Path
@@ -15,7 +14,7 @@ from torchrl.envs import EnvBase
 from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.config import QuadrupedConfig, Robustness
 from mol_torchrl.envs.model import load_quadruped
-from mol_torchrl.envs.robots import Robot, get_robot
+from mol_torchrl.envs.robots import Robot, robot_and_config
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import BACKENDS, COLUMNS, FEATURES, make_simulator
 
@@ -114,15 +113,10 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
         if torch.device(device).type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
-        self.robot = get_robot(robot)
-        if model_path is not None:  # the robot's names and constants, another model file
-            self.robot = dataclasses.replace(self.robot, model_path=Path(model_path))
-        self.config = QuadrupedConfig(
-            control_period=control_period, timestep=timestep, episode_steps=episode_steps,
-            action_scale=self.robot.action_scale if action_scale is None else action_scale,
-            reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
-            fall_height=self.robot.fall_height if fall_height is None else fall_height,
-            robustness=robustness or Robustness())
+        self.robot, self.config = robot_and_config(
+            robot, model_path, control_period=control_period, timestep=timestep, episode_steps=episode_steps,
+            action_scale=action_scale, reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
+            fall_height=fall_height, robustness=robustness)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs

@@ -18,9 +18,11 @@ Examples:
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 
+from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import ASSETS, DEFAULT_MODEL
 
 _GO2_LEGS, _GO2_PARTS = ("FL", "FR", "RL", "RR"), ("hip", "thigh", "calf")  # Go2's names, canonical order
@@ -86,3 +88,18 @@ def get_robot(robot: str | Path | Robot) -> Robot:
     if path.suffix.lower() in (".xml", ".mjcf") or path.is_file():
         return Robot(path.stem, path)
     raise ValueError(f"robot={str(robot)!r}: expected one of {sorted(ROBOTS)} or the path of an MJCF (.xml).")
+
+
+def robot_and_config(robot: str | Path | Robot, model_path: str | Path | None = None, *,
+                     action_scale: float | None = None, fall_height: float | None = None,
+                     **fields) -> tuple[Robot, QuadrupedConfig]:
+    """The robot (:func:`get_robot`; ``model_path``, if given, replaces its model file but keeps its
+    names and constants) and the :class:`QuadrupedConfig` of ``fields``, whose robot-specific
+    constants left as None (``action_scale``, ``fall_height``) are the robot's."""
+    robot = get_robot(robot)
+    if model_path is not None:
+        robot = dataclasses.replace(robot, model_path=Path(model_path))
+    config = QuadrupedConfig(action_scale=robot.action_scale if action_scale is None else action_scale,
+                             fall_height=robot.fall_height if fall_height is None else fall_height,
+                             **{k: v for k, v in fields.items() if v is not None})
+    return robot, config

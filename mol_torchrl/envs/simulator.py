@@ -186,6 +186,7 @@ class Simulator(abc.ABC):
     def _push(self, due) -> None:
         """Kick the bases of the ``due`` simulations (``Robustness.push_every``): a backend with
         ``supports_robustness`` overrides it (the constructor refuses pushes to any other)."""
+        raise NotImplementedError(f"{type(self).__name__} sets supports_robustness but has no _push.")
 
     def observation_noise(self):
         """Noise [N, OBSERVATION_DIM] for the policy's observation (``Robustness.observation_noise``),

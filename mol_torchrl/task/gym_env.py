@@ -22,7 +22,6 @@ Examples:
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 
 import gymnasium
@@ -31,7 +30,7 @@ import numpy as np
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import load_quadruped
 from mol_torchrl.envs.quadruped import OBSERVATION_DIM
-from mol_torchrl.envs.robots import Robot, get_robot
+from mol_torchrl.envs.robots import Robot, robot_and_config
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim
 from mol_torchrl.registration import ENV_ID  # noqa: F401  (registered when mol_torchrl is imported)
@@ -77,14 +76,10 @@ class QuadrupedGymEnv(gymnasium.Env):
         render_mode: str | None = None,
     ):
         self.scenario = get_scenario(scenario)
-        self.robot = get_robot(robot)
-        if model_path is not None:  # the robot's names and constants, another model file
-            self.robot = dataclasses.replace(self.robot, model_path=Path(model_path))
-        self.config = QuadrupedConfig(
-            control_period=control_period, timestep=timestep, episode_steps=episode_steps,
-            action_scale=self.robot.action_scale if action_scale is None else action_scale,
-            reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
-            fall_height=self.robot.fall_height if fall_height is None else fall_height)
+        self.robot, self.config = robot_and_config(
+            robot, model_path, control_period=control_period, timestep=timestep, episode_steps=episode_steps,
+            action_scale=action_scale, reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
+            fall_height=fall_height)
         r = self.robot
         self.model = load_quadruped(r.model_path, scenario=self.scenario, timestep=timestep, joint_names=r.joint_names,
                                     actuator_names=r.actuator_names, foot_geoms=r.foot_geoms, keyframe=r.keyframe,
