@@ -124,3 +124,24 @@ def test_a_partial_report_says_so_in_its_readme_section(monkeypatch, tmp_path):
     assert written["name"] == "compare_quick"
     assert written["body"].startswith("Written by recipes/compare.py from the trials' metrics.json "
                                       "(partial: 4 of 8 trials finished).\n\n") and "4 trials." in written["body"]
+
+
+def test_the_screening_reads_every_method_at_the_same_budget(tmp_path):
+    """benchmarks/screen_variants.py: the last evaluation at or before the budget, per seed."""
+    sys.path.insert(0, str(ROOT / "benchmarks"))
+    import screen_variants
+
+    def trial(name, points):
+        (tmp_path / name).mkdir()
+        curve = [{"simulations": s, "curriculum/cxy_q50": 0.5, "curriculum/grid_coverage": 0.1} for s, _ in points]
+        evals = [{"simulations": s, "grid_distance": d, "grid_falls": 1} for s, d in points]
+        (tmp_path / name / "metrics.json").write_text(json.dumps({"eval_curve": evals, "curriculum_curve": curve}))
+
+    trial("moead-limited-seed0", [(11_760, 0.9), (13_440, 0.8)])
+    trial("nsga2+magnitude-limited-seed1", [(10_500, 0.95), (12_000, 0.7)])
+    trial("random-limited-seed3", [(12_000, 0.6)])  # a seed not asked for
+    trial("random-back-seed0", [(12_000, 0.6)])  # another scenario
+    found = screen_variants.rows(tmp_path, "limited", [0, 1], 12_000)
+    assert sorted(found) == ["moead", "nsga2+magnitude"]
+    assert found["moead"][0][1]["grid_distance"] == 0.9 and found["nsga2+magnitude"][0][1]["grid_distance"] == 0.7
+    assert found["nsga2+magnitude"][0][0] == 1

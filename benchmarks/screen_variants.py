@@ -1,0 +1,84 @@
+"""The MOL variants' screening against the comparison's methods, all read at the same budget.
+
+The screening (``recipes/compare.py --methods nsga2+magnitude ... --trial-args "--total-simulations
+12000"``) runs each variant for the quick preset's first S simulations; the comparison's trials ran
+the whole preset and evaluated their policy on the grid every 5 generations. Both are read here
+from ``metrics.json``'s ``eval_curve`` at the last evaluation at or before S (MOEA/D's generations
+are 56 simulations long, so its point is at 11 760 for S = 12 000), so that every method is
+measured the same way at the same budget: grid distance and falls, per seed, and their mean; and,
+for the screened variants, the diagnostics of their second half of generations (the trained
+commands' median |c_xy| and the grid coverage, see ``mol_torchrl/diagnostics.py``).
+
+    python benchmarks/screen_variants.py [--at 12000] [--seeds 0 1]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from pathlib import Path
+
+try:
+    from benchmarks.report import write_section
+except ImportError:  # run as a script from the repository root
+    from report import write_section
+
+RESULTS = Path(__file__).parent / "results"
+
+
+def at_budget(metrics: dict, budget: int) -> dict | None:
+    """The last evaluation point at or before ``budget`` simulations (None if there is none)."""
+    points = [p for p in metrics["eval_curve"] if p["simulations"] <= budget]
+    return points[-1] if points else None
+
+
+def second_half(metrics: dict, key: str, budget: int) -> float:
+    rows = [r for r in metrics["curriculum_curve"] if r["simulations"] <= budget]
+    rows = rows[len(rows) // 2:]
+    return statistics.fmean(r[f"curriculum/{key}"] for r in rows)
+
+
+def rows(trials: Path, scenario: str, seeds: list[int], budget: int) -> dict[str, list[tuple[int, dict, dict]]]:
+    found: dict[str, list] = {}
+    for metrics_file in sorted(trials.glob(f"*-{scenario}-seed*/metrics.json")):
+        method, seed = metrics_file.parent.name.rsplit(f"-{scenario}-seed", 1)
+        if not seed.isdigit() or int(seed) not in seeds:
+            continue
+        metrics = json.loads(metrics_file.read_text())
+        point = at_budget(metrics, budget)
+        if point is not None:
+            found.setdefault(method, []).append((int(seed), point, metrics))
+    return found
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--at", type=int, default=12_000, help="the budget, simulations")
+    parser.add_argument("--scenario", default="limited")
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--screen", default=str(RESULTS / "screen-limited" / "trials"))
+    parser.add_argument("--comparison", default=str(RESULTS / "compare-quick" / "trials"))
+    parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
+    args = parser.parse_args()
+    table = [f"| method | seeds | grid distance at <= {args.at:,} simulations (per seed) | mean | grid falls (per seed) "
+             "| trained \\|c_xy\\| median, 2nd half | grid coverage, 2nd half |", "|---" * 7 + "|"]
+    for source in (Path(args.comparison), Path(args.screen)):
+        for method, runs in rows(source, args.scenario, args.seeds, args.at).items():
+            runs.sort(key=lambda r: r[0])
+            distances = [p["grid_distance"] for _, p, _ in runs]
+            median = ", ".join(f"{second_half(m, 'cxy_q50', args.at):.2f}" for _, _, m in runs)
+            coverage = ", ".join(f"{second_half(m, 'grid_coverage', args.at):.3f}" for _, _, m in runs)
+            table.append(f"| {method} | {', '.join(str(s) for s, _, _ in runs)} | "
+                         f"{', '.join(f'{d:.3f}' for d in distances)} | {statistics.fmean(distances):.3f} | "
+                         f"{', '.join(str(p['grid_falls']) for _, p, _ in runs)} | {median} | {coverage} |")
+    markdown = (f"Scenario {args.scenario}; the comparison's trials (quick preset, read at their evaluation "
+                f"at or before {args.at:,} simulations) and the screened variants' (the same preset run to "
+                f"{args.at:,}); 125 grid commands, standing still scores about 1.18.\n\n" + "\n".join(table))
+    print(markdown)
+    if not args.no_write:
+        write_section("screen_variants", markdown)
+
+
+if __name__ == "__main__":
+    main()
