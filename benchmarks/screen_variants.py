@@ -52,6 +52,31 @@ def rows(trials: Path, scenario: str, seeds: list[int], budget: int) -> dict[str
     return found
 
 
+def plot(found: dict[str, list], budget: int, path: Path) -> Path:
+    """Grid distance against simulations up to ``budget``, mean over seeds, per method."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for method, runs in sorted(found.items()):
+        curves = [[(p["simulations"], p["grid_distance"]) for p in m["eval_curve"] if p["simulations"] <= budget]
+                  for _, _, m in runs]
+        length = min(len(c) for c in curves)
+        x = [c[0] for c in curves[0][:length]]
+        y = [statistics.fmean(c[i][1] for c in curves) for i in range(length)]
+        ax.plot(x, y, label=f"{method} ({len(runs)})", linestyle="-" if "+" in method else "--")
+    ax.set_xlabel("simulations")
+    ax.set_ylabel("grid mean distance (mean over seeds)")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--at", type=int, default=12_000, help="the budget, simulations")
@@ -61,20 +86,25 @@ def main() -> None:
     parser.add_argument("--comparison", default=str(RESULTS / "compare-quick" / "trials"))
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
     args = parser.parse_args()
-    table = [f"| method | seeds | grid distance at <= {args.at:,} simulations (per seed) | mean | grid falls (per seed) "
-             "| trained \\|c_xy\\| median, 2nd half | grid coverage, 2nd half |", "|---" * 7 + "|"]
+    table = [f"| method | seeds | grid distance at <= {args.at:,} simulations (per seed) | mean "
+             "| grid falls (per seed) | trained \\|c_xy\\| median, 2nd half | grid coverage, 2nd half |",
+             "|---" * 7 + "|"]
+    found = {}
     for source in (Path(args.comparison), Path(args.screen)):
-        for method, runs in rows(source, args.scenario, args.seeds, args.at).items():
-            runs.sort(key=lambda r: r[0])
-            distances = [p["grid_distance"] for _, p, _ in runs]
-            median = ", ".join(f"{second_half(m, 'cxy_q50', args.at):.2f}" for _, _, m in runs)
-            coverage = ", ".join(f"{second_half(m, 'grid_coverage', args.at):.3f}" for _, _, m in runs)
-            table.append(f"| {method} | {', '.join(str(s) for s, _, _ in runs)} | "
-                         f"{', '.join(f'{d:.3f}' for d in distances)} | {statistics.fmean(distances):.3f} | "
-                         f"{', '.join(str(p['grid_falls']) for _, p, _ in runs)} | {median} | {coverage} |")
+        found.update(rows(source, args.scenario, args.seeds, args.at))
+    for method, runs in found.items():
+        runs.sort(key=lambda r: r[0])
+        distances = [p["grid_distance"] for _, p, _ in runs]
+        median = ", ".join(f"{second_half(m, 'cxy_q50', args.at):.2f}" for _, _, m in runs)
+        coverage = ", ".join(f"{second_half(m, 'grid_coverage', args.at):.3f}" for _, _, m in runs)
+        table.append(f"| {method} | {', '.join(str(s) for s, _, _ in runs)} | "
+                     f"{', '.join(f'{d:.3f}' for d in distances)} | {statistics.fmean(distances):.3f} | "
+                     f"{', '.join(str(p['grid_falls']) for _, p, _ in runs)} | {median} | {coverage} |")
     markdown = (f"Scenario {args.scenario}; the comparison's trials (quick preset, read at their evaluation "
                 f"at or before {args.at:,} simulations) and the screened variants' (the same preset run to "
                 f"{args.at:,}); 125 grid commands, standing still scores about 1.18.\n\n" + "\n".join(table))
+    figure = plot(found, args.at, Path(args.screen).parent / "eval_curves.png")
+    markdown += f"\n\n![screening eval curves]({figure.relative_to(Path(__file__).parent)})"
     print(markdown)
     if not args.no_write:
         write_section("screen_variants", markdown)

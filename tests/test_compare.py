@@ -145,3 +145,4 @@ def test_the_screening_reads_every_method_at_the_same_budget(tmp_path):
     assert sorted(found) == ["moead", "nsga2+magnitude"]
     assert found["moead"][0][1]["grid_distance"] == 0.9 and found["nsga2+magnitude"][0][1]["grid_distance"] == 0.7
     assert found["nsga2+magnitude"][0][0] == 1
+    assert screen_variants.plot(found, 12_000, tmp_path / "curves.png").stat().st_size > 10_000
