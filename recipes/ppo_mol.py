@@ -25,6 +25,7 @@ import importlib.util
 import json
 import math
 import os
+import sys
 import time
 import warnings
 from dataclasses import dataclass
@@ -533,8 +534,7 @@ def prepare_out(cfg: Config) -> Path:
 
 def peak_rss_mb() -> float:
     """The peak resident memory of this process, MiB (Linux reports KiB, macOS bytes)."""
-    import resource
-    import sys
+    import resource  # Unix only: imported where it is used
 
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     return round(peak / (1024**2 if sys.platform == "darwin" else 1024), 1)

@@ -179,14 +179,7 @@ class Simulator(abc.ABC):
         if count:
             self.unstable_total += count
             self.reset(unstable)
-        if self.config.robustness.push_every:  # not a fresh start (a step count of 0: just reset)
-            self._push((self.steps % self.config.robustness.push_every == 0) & (self.steps > 0))
         return unstable
-
-    def _push(self, due) -> None:
-        """Kick the bases of the ``due`` simulations (``Robustness.push_every``): a backend with
-        ``supports_robustness`` overrides it (the constructor refuses pushes to any other)."""
-        raise NotImplementedError(f"{type(self).__name__} sets supports_robustness but has no _push.")
 
     def observation_noise(self):
         """Noise [N, OBSERVATION_DIM] for the policy's observation (``Robustness.observation_noise``),
@@ -256,7 +249,15 @@ class QuadrupedSim(Simulator):
             scales[COLUMNS[name]] = scale * robust.observation_noise
         self._noise_scales = scales
 
+    def step(self, action) -> np.ndarray:
+        unstable = super().step(action)
+        push_every = self.config.robustness.push_every
+        if push_every:  # not on a fresh start (a step count of 0: just reset)
+            self._push((self.steps % push_every == 0) & (self.steps > 0))
+        return unstable
+
     def _push(self, due: np.ndarray) -> None:
+        """Kick the bases of the ``due`` simulations (``Robustness.push_every``)."""
         ids = np.flatnonzero(due)
         if ids.size:
             bound = self.config.robustness.push_velocity
