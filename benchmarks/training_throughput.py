@@ -10,7 +10,9 @@ For N envs and a control period, in short interleaved rounds (median of ``--roun
   (c) ``CurriculumCollector`` (TorchRL's ``Collector``) with the recipe's actor, NSGA-II;
   (d) the recipe's real training iteration (recipes/ppo_mol.py at its defaults but N and the
       period: collection, curriculum ask/tell and fitness, advantages, U epochs of PPO
-      minibatches, the per-rollout log row), after one warm-up iteration (which compiles).
+      minibatches, the per-rollout log row), after one warm-up iteration (which compiles);
+  and the ceiling of (d) that its PPO update leaves: (a)'s time plus the update's (timed inside
+  (d)), what (d) would be if collection cost only its physics.
 Env steps per second and the ratio to (a). ``--isolate`` times instead the components named in
 benchmarks/README.md (actor paths, TorchRL module outputs, the PPO minibatch step) one by one.
 
@@ -52,6 +54,7 @@ except ImportError:  # run as a script from the repository root
     from report import write_section
 
 STEPS = 400
+CEILING = "(d) ceiling: (a) + (d)'s PPO update"
 
 
 def action_table(n: int) -> torch.Tensor:
@@ -111,7 +114,9 @@ class Training:
     def __init__(self, cfg: ppo_mol.Config):
         self.run = ppo_mol.build(cfg)
         self.rollouts = iter(self.run.collector)
+        self.update_seconds = []  # PPO's share of each call: advantages and the epochs of minibatches
         self.rollout()  # warm-up: compiles the PPO step for both minibatch shapes
+        self.update_seconds.clear()
 
     def rollout(self) -> None:
         run = self.run
@@ -119,7 +124,9 @@ class Training:
         batch = rollout.batch
         run.norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
         mean_reward = float(batch["next", "reward"].mean())
+        tick = time.perf_counter()
         losses = run.update(batch)
+        self.update_seconds.append(time.perf_counter() - tick)
         ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
         run.progress.rollouts += 1
 
@@ -134,7 +141,12 @@ def ladder(n: int, period: float, rounds: int, out: Path) -> dict[str, float]:
             tick = time.perf_counter()
             layer.rollout()
             times[name].append(time.perf_counter() - tick)
-    return {name: n * STEPS / statistics.median(t) for name, t in times.items()}
+    rates = {name: n * STEPS / statistics.median(t) for name, t in times.items()}
+    # what (d) would be if collection cost only its physics, PPO as (d) spent it: the most any
+    # collection-side work can give
+    ppo = statistics.median(layers["(d) recipe training iteration"].update_seconds)
+    rates[CEILING] = n * STEPS / (statistics.median(times["(a) raw mujoco.batch"]) + ppo)
+    return rates
 
 
 def timed(fn, repeats: int = 300) -> float:
