@@ -18,12 +18,17 @@ import numpy as np
 from scipy import stats
 
 from mol_torchrl.plots import plt
+from mol_torchrl.task.command_space import CommandSpace
 
 MOL = ("nsga2", "moead")
 BASELINES = ("random", "adr")
 METRICS = (("grid_mean_distance", "grid distance"), ("population_mean_distance", "population distance"),
            ("quadrant_density", "quadrant density"), ("grid_falls", "grid falls (of 125)"))
 LOWER_IS_BETTER = ("grid_mean_distance", "population_mean_distance", "grid_falls")
+# the curriculum's diagnostics (mol_torchrl/diagnostics.py), averaged over each trial's second half
+# of generations, when the population has settled
+DIAGNOSTICS = (("curriculum/cxy_q50", "trained \\|c_xy\\| median"), ("curriculum/cxy_q90", "trained \\|c_xy\\| q90"),
+               ("curriculum/grid_coverage", "grid coverage"), ("curriculum/survivor_age_mean", "survivors' age"))
 
 
 def algorithm(method: str) -> str:
@@ -112,6 +117,54 @@ def iqm_interval(x: np.ndarray, confidence: float = 0.95, seed: int = 0) -> tupl
     return iqm, float(boot.confidence_interval.low), float(boot.confidence_interval.high)
 
 
+def second_half_mean(metrics: dict, key: str) -> float:
+    """The mean of a curriculum diagnostic over the second half of a trial's generations (NaN if
+    the trial logged none)."""
+    curve = metrics.get("curriculum_curve") or []
+    half = [row[key] for row in curve[len(curve) // 2:] if key in row]
+    return float(np.mean(half)) if half else math.nan
+
+
+def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
+    """The grid distance and falls of a trial split at ``|c_xy| = speed`` over the paper's 125-grid
+    (``grid_distance_per_command`` is in ``CommandSpace().grid(5)``'s order): where the error is."""
+    grid = CommandSpace().grid(5).numpy()
+    distance = np.asarray(metrics["grid_distance_per_command"], dtype=float)
+    fell = np.asarray(metrics["grid_fell_per_command"], dtype=float)
+    if distance.shape != (len(grid),):
+        raise ValueError(f"grid_distance_per_command has {distance.size} values; "
+                         f"expected {len(grid)} (the 5x5x5 grid).")
+    fast = np.linalg.norm(grid[:, :2], axis=1) > speed
+    return {"fast_distance": float(distance[fast].mean()), "fast_falls": float(fell[fast].sum()),
+            "slow_distance": float(distance[~fast].mean()), "slow_falls": float(fell[~fast].sum()),
+            "fast_commands": int(fast.sum())}
+
+
+def diagnostics_table(trials: list[dict]) -> list[str]:
+    """Per method and scenario: the grid error at fast and slow commands, and what the curriculum
+    trained on (second-half means of the diagnostics), each a mean +- std over seeds."""
+    usable = [t for t in trials if "grid_distance_per_command" in t["metrics"]]
+    if not usable:
+        return []
+    fast, total = fast_and_slow(usable[0]["metrics"])["fast_commands"], len(CommandSpace().grid(5))
+    columns = [("fast_distance", f"grid distance, \\|c_xy\\| > 1 ({fast})"), ("fast_falls", "falls there"),
+               ("slow_distance", f"grid distance, \\|c_xy\\| <= 1 ({total - fast})"), ("slow_falls", "falls there"),
+               *DIAGNOSTICS]
+    lines = ["| method | scenario | n | " + " | ".join(label for _, label in columns) + " |",
+             "|---|---|---|" + "---|" * len(columns)]
+    for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
+        rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _ in DIAGNOSTICS}}
+                for r in runs]
+        cells = []
+        for key, _ in columns:
+            v = np.array([row[key] for row in rows])
+            digits = 1 if key.endswith("falls") or key.endswith("age_mean") else 3 if "coverage" in key else 2
+            std = v.std(ddof=1) if len(v) > 1 else 0.0
+            cells.append(f"{v.mean():.{digits}f} +- {std:.{digits}f}")
+        lines.append(f"| {method} | {scenario} | {len(runs)} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def report(trials: list[dict], title: str) -> str:
     """A markdown report: the summary table and the t-tests on both distances."""
     s = summary(trials)
@@ -137,6 +190,13 @@ def report(trials: list[dict], title: str) -> str:
             lines.append(f"| {r['scenario']} | {r['mol']} | {base} | {r['n'][0]} vs {r['n'][1]} | "
                          f"{r['mol_mean']:.3f} | {r['baseline_mean']:.3f} | {r['reduction']:+.0%} | "
                          f"{r['t']:.2f} | {r['p']:.3g} |")
+    table = diagnostics_table(trials)
+    if table:
+        lines += ["", "## Where the grid error is, and what each curriculum trained on", "",
+                  "Grid distance and falls at the fast (|c_xy| > 1) and slow grid commands; the curriculum's "
+                  "diagnostics averaged over each trial's second half of generations (grid coverage: the share "
+                  "of the 125 grid commands with a trained command within 0.25 in every axis; survivors' age: "
+                  "generations since a survivor's fitness was measured). Mean +- std over seeds.", "", *table]
     return "\n".join(lines) + "\n"
 
 

@@ -97,6 +97,34 @@ def test_variant_labels_reach_the_statistics():
     assert {(r["mol"], r["baseline"]) for r in rows} == {("nsga2+magnitude", "random"), ("nsga2:P-08-S-10", "random")}
 
 
+def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnostics():
+    """fast_and_slow splits the 125-grid at |c_xy| = 1 (60 fast commands); the diagnostics are the
+    means over the second half of the generations; both reach the report as mean +- std over seeds."""
+    from mol_torchrl.analysis import fast_and_slow, second_half_mean
+    from mol_torchrl.task import CommandSpace
+
+    grid = CommandSpace().grid(5)
+    speed = grid[:, :2].norm(dim=1)
+    metrics = {"grid_distance_per_command": speed.tolist(), "grid_fell_per_command": (speed > 1).tolist(),
+               "curriculum_curve": [{"curriculum/grid_coverage": c} for c in (0.9, 0.9, 0.1, 0.3)]}
+    split = fast_and_slow(metrics)
+    assert split["fast_commands"] == 60 and split["fast_falls"] == 60 and split["slow_falls"] == 0
+    assert split["fast_distance"] == pytest.approx(float(speed[speed > 1].mean()))
+    assert split["slow_distance"] == pytest.approx(float(speed[speed <= 1].mean())) and split["slow_distance"] <= 1
+    assert second_half_mean(metrics, "curriculum/grid_coverage") == pytest.approx(0.2)
+    assert np.isnan(second_half_mean(metrics, "curriculum/cxy_q50"))
+    with pytest.raises(ValueError, match="has 3 values; expected 125"):
+        fast_and_slow({**metrics, "grid_distance_per_command": [0.1, 0.2, 0.3]})
+    trials = [fake("random", "limited", seed, 0.6) for seed in (0, 1)]
+    for seed, trial in enumerate(trials):
+        trial["metrics"].update(metrics, grid_fell_per_command=[seed == 1] * 125)
+    text = report(trials, "Test")
+    assert "## Where the grid error is" in text and "grid distance, \\|c_xy\\| > 1 (60)" in text
+    row = next(line for line in text.splitlines() if line.startswith("| random | limited | 2 | ") and "0.200" in line)
+    assert "| 30.0 +- 42.4 |" in row  # fast falls: 0 and 60 over the two seeds
+    assert "| 0.200 +- 0.000 |" in row  # the coverage's second half
+
+
 def test_presets_cover_the_paper_and_the_ablations():
     assert compare.PRESETS["paper"]["seeds"] == list(range(10))
     assert set(compare.PRESETS["paper"]["scenarios"]) == {"nominal", "limited", "back", "run"}
