@@ -11,8 +11,9 @@ For N envs and a control period, in short interleaved rounds (median of ``--roun
   (d) the recipe's real training iteration (recipes/ppo_mol.py at its defaults but N and the
       period: collection, curriculum ask/tell and fitness, advantages, U epochs of PPO
       minibatches, the per-rollout log row), after one warm-up iteration (which compiles);
-  and the ceiling of (d) that its PPO update leaves: (a)'s time plus the update's (timed inside
-  (d)), what (d) would be if collection cost only its physics.
+  and an estimated ceiling of (d): (a)'s time plus (d)'s PPO update (timed inside (d)), what (d)
+  would be if everything but the update cost (a)'s physics (it leaves out the per-rollout
+  bookkeeping, and (a)'s physics is not exactly the env's: an estimate, not a bound).
 Env steps per second and the ratio to (a). ``--isolate`` times instead the components named in
 benchmarks/README.md (actor paths, TorchRL module outputs, the PPO minibatch step) one by one.
 
@@ -142,8 +143,8 @@ def ladder(n: int, period: float, rounds: int, out: Path) -> dict[str, float]:
             layer.rollout()
             times[name].append(time.perf_counter() - tick)
     rates = {name: n * STEPS / statistics.median(t) for name, t in times.items()}
-    # what (d) would be if collection cost only its physics, PPO as (d) spent it: the most any
-    # collection-side work can give
+    # what (d) would be if everything but its PPO update cost (a)'s physics: an estimate of how
+    # far collection-side work alone could take (d)
     ppo = statistics.median(layers["(d) recipe training iteration"].update_seconds)
     rates[CEILING] = n * STEPS / (statistics.median(times["(a) raw mujoco.batch"]) + ppo)
     return rates

@@ -27,7 +27,7 @@ METRICS = (("grid_mean_distance", "grid distance"), ("population_mean_distance",
 LOWER_IS_BETTER = ("grid_mean_distance", "population_mean_distance", "grid_falls")
 # the curriculum's diagnostics (mol_torchrl/diagnostics.py), averaged over each trial's second half
 # of generations, when the population has settled
-DIAGNOSTICS = (("curriculum/cxy_q50", "trained \\|c_xy\\| median"), ("curriculum/cxy_q90", "trained \\|c_xy\\| q90"),
+DIAGNOSTICS = (("curriculum/cxy_q50", "trained |c_xy| median"), ("curriculum/cxy_q90", "trained |c_xy| q90"),
                ("curriculum/grid_coverage", "grid coverage"), ("curriculum/survivor_age_mean", "survivors' age"))
 
 
@@ -140,27 +140,44 @@ def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
             "fast_commands": int(fast.sum())}
 
 
+def _logs_no_age(method: str, runs: list[dict]) -> bool:
+    """MOEA/D keeps solutions across generations, but trials run before its age was measured
+    (diagnostics.py, 2026-12-14) logged 0 for it: not a measurement."""
+    curves = [r["metrics"].get("curriculum_curve") or [] for r in runs]
+    ages = [row.get("curriculum/survivor_age_max", 0.0) for curve in curves for row in curve]
+    return algorithm(method) == "moead" and not any(ages)
+
+
 def diagnostics_table(trials: list[dict]) -> list[str]:
     """Per method and scenario: the grid error at fast and slow commands, and what the curriculum
-    trained on (second-half means of the diagnostics), each a mean +- std over seeds."""
-    usable = [t for t in trials if "grid_distance_per_command" in t["metrics"]]
+    trained on (second-half means of the diagnostics), each a mean +- std over the seeds that
+    logged it (n/a where none did)."""
+    size = len(CommandSpace().grid(5))
+    usable = [t for t in trials if len(t["metrics"].get("grid_distance_per_command", ())) == size
+              and len(t["metrics"].get("grid_fell_per_command", ())) == size]
     if not usable:
         return []
-    fast, total = fast_and_slow(usable[0]["metrics"])["fast_commands"], len(CommandSpace().grid(5))
-    columns = [("fast_distance", f"grid distance, \\|c_xy\\| > 1 ({fast})"), ("fast_falls", "falls there"),
-               ("slow_distance", f"grid distance, \\|c_xy\\| <= 1 ({total - fast})"), ("slow_falls", "falls there"),
+    fast = fast_and_slow(usable[0]["metrics"])["fast_commands"]
+    columns = [("fast_distance", f"grid distance, |c_xy| > 1 ({fast})"), ("fast_falls", "falls at |c_xy| > 1"),
+               ("slow_distance", f"grid distance, |c_xy| <= 1 ({size - fast})"), ("slow_falls", "falls at |c_xy| <= 1"),
                *DIAGNOSTICS]
-    lines = ["| method | scenario | n | " + " | ".join(label for _, label in columns) + " |",
+    escape = lambda text: text.replace("|", "\\|")  # noqa: E731 (a | inside a markdown table cell)
+    lines = ["| method | scenario | n | " + " | ".join(escape(label) for _, label in columns) + " |",
              "|---|---|---|" + "---|" * len(columns)]
     for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
         rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _ in DIAGNOSTICS}}
                 for r in runs]
+        if _logs_no_age(method, runs):
+            for row in rows:
+                row["curriculum/survivor_age_mean"] = math.nan
         cells = []
         for key, _ in columns:
             v = np.array([row[key] for row in rows])
+            v = v[~np.isnan(v)]
             digits = 1 if key.endswith("falls") or key.endswith("age_mean") else 3 if "coverage" in key else 2
             std = v.std(ddof=1) if len(v) > 1 else 0.0
-            cells.append(f"{v.mean():.{digits}f} +- {std:.{digits}f}")
+            cells.append("n/a" if not len(v) else f"{v.mean():.{digits}f} +- {std:.{digits}f}"
+                         + (f" ({len(v)})" if len(v) < len(rows) else ""))
         lines.append(f"| {method} | {scenario} | {len(runs)} | " + " | ".join(cells) + " |")
     return lines
 
@@ -193,10 +210,13 @@ def report(trials: list[dict], title: str) -> str:
     table = diagnostics_table(trials)
     if table:
         lines += ["", "## Where the grid error is, and what each curriculum trained on", "",
-                  "Grid distance and falls at the fast (|c_xy| > 1) and slow grid commands; the curriculum's "
-                  "diagnostics averaged over each trial's second half of generations (grid coverage: the share "
-                  "of the 125 grid commands with a trained command within 0.25 in every axis; survivors' age: "
-                  "generations since a survivor's fitness was measured). Mean +- std over seeds.", "", *table]
+                  "Grid distance and falls at the fast grid commands (|c_xy| > 1: the 12 diagonal (vx, vy) "
+                  "pairs, with every yaw rate; a full-speed single-axis command has |c_xy| = 1 and counts as "
+                  "slow) and at the others; the curriculum's diagnostics averaged over each trial's second half "
+                  "of generations (grid coverage: the share of the 125 grid commands with a trained command "
+                  "within 0.25 in every axis; survivors' age: generations since a surviving command was "
+                  "simulated, n/a for MOEA/D trials that did not log it). Mean +- std over seeds (a count in "
+                  "brackets where fewer seeds logged it).", "", *table]
     return "\n".join(lines) + "\n"
 
 

@@ -10,7 +10,9 @@ curriculum train where it is evaluated?" with figures:
   0.5, so 0.25 is "the nearest grid point is this one" (cells are half as wide at the bounds): 50
   uniform commands cover 32 % of it on average (measured over 200 draws), 300 cover 83 %;
 - survivors' age: generations since a surviving command was simulated (NSGA-II keeps parents'
-  fitness; 0 for curricula that simulate their whole population every generation);
+  fitness and their ``age``; MOEA/D keeps a subproblem's solution until an offspring beats it, its
+  age read from the generation it was simulated in; 0 for curricula that simulate their whole
+  population every generation);
 - falls per magnitude bin: episodes ended by a fall in the rollout, by the command's |c| bin.
 
 Examples:
@@ -52,8 +54,10 @@ def falls_by_magnitude(commands: torch.Tensor, fell: torch.Tensor) -> dict[str, 
     return dict(zip(magnitude_bin_labels(), counts.tolist()))
 
 
-def generation_diagnostics(batch: TensorDictBase, population: TensorDictBase, grid: torch.Tensor) -> dict[str, float]:
-    """The diagnostics of one rollout ``batch`` [n, T] and the curriculum's ``population`` after it."""
+def generation_diagnostics(batch: TensorDictBase, population: TensorDictBase, grid: torch.Tensor,
+                           told_generation: int | None = None) -> dict[str, float]:
+    """The diagnostics of one rollout ``batch`` [n, T] and the curriculum's ``population`` after it
+    was told generation ``told_generation`` (which dates survivors that carry no ``age``)."""
     commands = batch["command"][:, 0].cpu()
     xy, wz = commands[:, :2].norm(dim=-1), commands[:, 2].abs()
     out = {}
@@ -61,7 +65,10 @@ def generation_diagnostics(batch: TensorDictBase, population: TensorDictBase, gr
         for q, v in zip(QUANTILES, torch.quantile(values, torch.tensor(QUANTILES)).tolist()):
             out[f"{name}_q{round(100 * q)}"] = v
     out["grid_coverage"] = grid_coverage(commands, grid.cpu())
-    age = population.get("age", None) if "age" in population.keys() else None
+    keys = population.keys()
+    age = population.get("age") if "age" in keys else None
+    if age is None and told_generation is not None and "generation" in keys:  # kept solutions (MOEA/D)
+        age = (told_generation - population.get("generation")).clamp(min=0)
     out["survivor_age_mean"] = float(age.float().mean()) if age is not None else 0.0
     out["survivor_age_max"] = float(age.max()) if age is not None else 0.0
     falls = batch["next", "terminated"].reshape(batch.shape[0], -1).sum(-1)

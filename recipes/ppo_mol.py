@@ -385,7 +385,8 @@ def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float
         fit = rollout.fitness
         row["population_distance"] = float(mean_distance(fit["command"], fit["velocity"]))
         row["population_density"] = float(quadrant_density(run.curriculum.population()["command"], run.space))
-        diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space))
+        diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space),
+                                             told_generation=rollout.generation)
         row.update({f"curriculum/{k}": v for k, v in diagnostics.items()})
     return row
 

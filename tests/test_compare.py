@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import torch
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "recipes"))
@@ -101,9 +102,11 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     """fast_and_slow splits the 125-grid at |c_xy| = 1 (60 fast commands); the diagnostics are the
     means over the second half of the generations; both reach the report as mean +- std over seeds."""
     from mol_torchrl.analysis import fast_and_slow, second_half_mean
+    from mol_torchrl.metrics import command_grid
     from mol_torchrl.task import CommandSpace
 
     grid = CommandSpace().grid(5)
+    assert torch.equal(grid, command_grid())  # the order the recipe writes grid_distance_per_command in
     speed = grid[:, :2].norm(dim=1)
     metrics = {"grid_distance_per_command": speed.tolist(), "grid_fell_per_command": (speed > 1).tolist(),
                "curriculum_curve": [{"curriculum/grid_coverage": c} for c in (0.9, 0.9, 0.1, 0.3)]}
@@ -118,11 +121,22 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     trials = [fake("random", "limited", seed, 0.6) for seed in (0, 1)]
     for seed, trial in enumerate(trials):
         trial["metrics"].update(metrics, grid_fell_per_command=[seed == 1] * 125)
-    text = report(trials, "Test")
+    moead = fake("moead", "limited", 0, 0.8)  # MOEA/D, from code that logged no age: n/a, not 0
+    moead["metrics"].update(metrics, curriculum_curve=[{"curriculum/survivor_age_mean": 0.0,
+                                                        "curriculum/survivor_age_max": 0.0}] * 4)
+    text = report([*trials, moead], "Test")
     assert "## Where the grid error is" in text and "grid distance, \\|c_xy\\| > 1 (60)" in text
-    row = next(line for line in text.splitlines() if line.startswith("| random | limited | 2 | ") and "0.200" in line)
-    assert "| 30.0 +- 42.4 |" in row  # fast falls: 0 and 60 over the two seeds
-    assert "| 0.200 +- 0.000 |" in row  # the coverage's second half
+    lines = text.splitlines()
+    header = next(line for line in lines if line.startswith("| method |") and "falls at" in line)
+    table = lines[lines.index(header) + 2:]
+    row = next(line for line in table if line.startswith("| random | limited | 2 | "))
+    cells = dict(zip(header.split(" | "), row.split(" | ")))
+    assert cells["falls at \\|c_xy\\| > 1"] == "30.0 +- 42.4"  # 0 and 60 over the two seeds
+    assert cells["falls at \\|c_xy\\| <= 1"] == "32.5 +- 46.0"  # 0 and 65
+    assert cells["grid coverage"] == "0.200 +- 0.000"  # the second half's mean
+    assert cells["trained \\|c_xy\\| median"] == "n/a"  # not logged by these trials
+    moead_row = next(line for line in table if line.startswith("| moead | limited | 1 | "))
+    assert moead_row.rstrip(" |").endswith("n/a")  # its survivors' age
 
 
 def test_presets_cover_the_paper_and_the_ablations():

@@ -196,6 +196,32 @@ def test_moead_replaces_only_with_better_solutions_and_tracks_the_ideal_point():
     del g_before
 
 
+def test_survivors_age_is_measured_for_nsga2_and_moead_alike():
+    """generation_diagnostics dates MOEA/D's kept solutions by the generation they were simulated
+    in (they carry no age), NSGA-II's by their age; a solution kept since generation 0 is 4 old
+    after generation 4 was told."""
+    from mol_torchrl.diagnostics import generation_diagnostics
+    from mol_torchrl.metrics import command_grid
+
+    for curriculum in (MOEADCurriculum(CommandSpace(), 50, seed=0), NSGA2Curriculum(CommandSpace(), 50, seed=0)):
+        run(curriculum, 5)  # told generations 0..4
+        population = curriculum.population()
+        n = population.shape[0]  # MOEA/D's: its number of weight vectors
+        batch = TensorDict(command=population["command"][:, None].expand(n, 2, 3),
+                           next=TensorDict(terminated=torch.zeros(n, 2, 1, dtype=torch.bool), batch_size=[n, 2]),
+                           batch_size=[n, 2])
+        d = generation_diagnostics(batch, population, command_grid(), told_generation=4)
+        if isinstance(curriculum, MOEADCurriculum):
+            expected = (4 - population["generation"]).float()
+        else:
+            expected = population["age"].float()
+        assert d["survivor_age_mean"] == pytest.approx(float(expected.mean())) and d["survivor_age_mean"] > 0
+        assert d["survivor_age_max"] == float(expected.max()) <= 4
+        # without the told generation MOEA/D's age is unknown: 0, as trials before 2026-12-14 logged
+        if isinstance(curriculum, MOEADCurriculum):
+            assert generation_diagnostics(batch, population, command_grid())["survivor_age_max"] == 0.0
+
+
 def test_adr_bounds_move_after_m_boundary_episodes():
     space = CommandSpace()
     c = ADRCurriculum(space, 50, buffer_size=10, delta=0.1, t_low=0.5, t_high=1.5, initial_half_width=0.2, seed=0)
