@@ -19,6 +19,8 @@ import json
 import statistics
 from pathlib import Path
 
+from mol_torchrl.analysis import second_half_mean
+
 try:
     from benchmarks.report import write_section
 except ImportError:  # run as a script from the repository root
@@ -34,9 +36,7 @@ def at_budget(metrics: dict, budget: int) -> dict | None:
 
 
 def second_half(metrics: dict, key: str, budget: int) -> float:
-    rows = [r for r in metrics["curriculum_curve"] if r["simulations"] <= budget]
-    rows = rows[len(rows) // 2:]
-    return statistics.fmean(r[f"curriculum/{key}"] for r in rows)
+    return second_half_mean(metrics, f"curriculum/{key}", budget)
 
 
 def rows(trials: Path, scenario: str, seeds: list[int], budget: int) -> dict[str, list[tuple[int, dict, dict]]]:

@@ -17,8 +17,8 @@ from pathlib import Path
 import numpy as np
 from scipy import stats
 
+from mol_torchrl.metrics import command_grid
 from mol_torchrl.plots import plt
-from mol_torchrl.task.command_space import CommandSpace
 
 MOL = ("nsga2", "moead")
 BASELINES = ("random", "adr")
@@ -27,8 +27,9 @@ METRICS = (("grid_mean_distance", "grid distance"), ("population_mean_distance",
 LOWER_IS_BETTER = ("grid_mean_distance", "population_mean_distance", "grid_falls")
 # the curriculum's diagnostics (mol_torchrl/diagnostics.py), averaged over each trial's second half
 # of generations, when the population has settled
-DIAGNOSTICS = (("curriculum/cxy_q50", "trained |c_xy| median"), ("curriculum/cxy_q90", "trained |c_xy| q90"),
-               ("curriculum/grid_coverage", "grid coverage"), ("curriculum/survivor_age_mean", "survivors' age"))
+# (key, label, decimals)
+DIAGNOSTICS = (("curriculum/cxy_q50", "trained |c_xy| median", 2), ("curriculum/cxy_q90", "trained |c_xy| q90", 2),
+               ("curriculum/grid_coverage", "grid coverage", 3), ("curriculum/survivor_age_mean", "survivors' age", 1))
 
 
 def algorithm(method: str) -> str:
@@ -117,18 +118,18 @@ def iqm_interval(x: np.ndarray, confidence: float = 0.95, seed: int = 0) -> tupl
     return iqm, float(boot.confidence_interval.low), float(boot.confidence_interval.high)
 
 
-def second_half_mean(metrics: dict, key: str) -> float:
-    """The mean of a curriculum diagnostic over the second half of a trial's generations (NaN if
-    the trial logged none)."""
-    curve = metrics.get("curriculum_curve") or []
+def second_half_mean(metrics: dict, key: str, budget: int | None = None) -> float:
+    """The mean of a curriculum diagnostic over the second half of a trial's generations (those up to
+    ``budget`` simulations, if given); NaN if the trial logged none."""
+    curve = [row for row in metrics.get("curriculum_curve") or [] if budget is None or row["simulations"] <= budget]
     half = [row[key] for row in curve[len(curve) // 2:] if key in row]
     return float(np.mean(half)) if half else math.nan
 
 
 def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
     """The grid distance and falls of a trial split at ``|c_xy| = speed`` over the paper's 125-grid
-    (``grid_distance_per_command`` is in ``CommandSpace().grid(5)``'s order): where the error is."""
-    grid = CommandSpace().grid(5).numpy()
+    (``grid_distance_per_command`` is in ``command_grid()``'s order): where the error is."""
+    grid = command_grid().numpy()
     distance = np.asarray(metrics["grid_distance_per_command"], dtype=float)
     fell = np.asarray(metrics["grid_fell_per_command"], dtype=float)
     if distance.shape != (len(grid),):
@@ -152,29 +153,28 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     """Per method and scenario: the grid error at fast and slow commands, and what the curriculum
     trained on (second-half means of the diagnostics), each a mean +- std over the seeds that
     logged it (n/a where none did)."""
-    size = len(CommandSpace().grid(5))
+    size = len(command_grid())
     usable = [t for t in trials if len(t["metrics"].get("grid_distance_per_command", ())) == size
               and len(t["metrics"].get("grid_fell_per_command", ())) == size]
     if not usable:
         return []
     fast = fast_and_slow(usable[0]["metrics"])["fast_commands"]
-    columns = [("fast_distance", f"grid distance, |c_xy| > 1 ({fast})"), ("fast_falls", "falls at |c_xy| > 1"),
-               ("slow_distance", f"grid distance, |c_xy| <= 1 ({size - fast})"), ("slow_falls", "falls at |c_xy| <= 1"),
-               *DIAGNOSTICS]
+    columns = [("fast_distance", f"grid distance, |c_xy| > 1 ({fast})", 2), ("fast_falls", "falls at |c_xy| > 1", 1),
+               ("slow_distance", f"grid distance, |c_xy| <= 1 ({size - fast})", 2),
+               ("slow_falls", "falls at |c_xy| <= 1", 1), *DIAGNOSTICS]
     escape = lambda text: text.replace("|", "\\|")  # noqa: E731 (a | inside a markdown table cell)
-    lines = ["| method | scenario | n | " + " | ".join(escape(label) for _, label in columns) + " |",
+    lines = ["| method | scenario | n | " + " | ".join(escape(label) for _, label, _ in columns) + " |",
              "|---|---|---|" + "---|" * len(columns)]
     for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
-        rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _ in DIAGNOSTICS}}
+        rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _, _ in DIAGNOSTICS}}
                 for r in runs]
         if _logs_no_age(method, runs):
             for row in rows:
                 row["curriculum/survivor_age_mean"] = math.nan
         cells = []
-        for key, _ in columns:
+        for key, _, digits in columns:
             v = np.array([row[key] for row in rows])
             v = v[~np.isnan(v)]
-            digits = 1 if key.endswith("falls") or key.endswith("age_mean") else 3 if "coverage" in key else 2
             std = v.std(ddof=1) if len(v) > 1 else 0.0
             cells.append("n/a" if not len(v) else f"{v.mean():.{digits}f} +- {std:.{digits}f}"
                          + (f" ({len(v)})" if len(v) < len(rows) else ""))

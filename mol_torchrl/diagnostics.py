@@ -65,9 +65,8 @@ def generation_diagnostics(batch: TensorDictBase, population: TensorDictBase, gr
         for q, v in zip(QUANTILES, torch.quantile(values, torch.tensor(QUANTILES)).tolist()):
             out[f"{name}_q{round(100 * q)}"] = v
     out["grid_coverage"] = grid_coverage(commands, grid.cpu())
-    keys = population.keys()
-    age = population.get("age") if "age" in keys else None
-    if age is None and told_generation is not None and "generation" in keys:  # kept solutions (MOEA/D)
+    age = population.get("age", None)
+    if age is None and told_generation is not None and "generation" in population.keys():  # kept (MOEA/D)
         age = (told_generation - population.get("generation")).clamp(min=0)
     out["survivor_age_mean"] = float(age.float().mean()) if age is not None else 0.0
     out["survivor_age_max"] = float(age.max()) if age is not None else 0.0

@@ -90,7 +90,6 @@ class MagnitudeFitness(StatelessFitness):
         return objectives * speed.clamp(max=1.0).unsqueeze(-1).to(objectives.dtype)
 
 
-
 class LearningProgress:
     """Algorithm 1's closeness to each vertex times absolute learning progress: ``|r(c) - r(c')|``,
     ``c'`` the nearest (L2, in normalised command space) command told before this generation; in
@@ -147,7 +146,6 @@ class Learnability(StatelessFitness):
         learnability = 4.0 * q * (1.0 - q)
         self.last, self.last_commands = learnability.cpu(), command.cpu()
         return self.objective_space.fitness(told["velocity"], learnability)
-
 
 
 FITNESS = {"magnitude": MagnitudeFitness, "progress": LearningProgress, "learnability": Learnability}
