@@ -249,9 +249,12 @@ def isolate() -> str:
     compile_s = time.perf_counter() - tick
     rows.append((f"PPO minibatch step, ClipPPOLoss, torch.compile (compiles in {compile_s:.0f} s)",
                  timed(lambda: step(compiled), 100)))
+    with torch.compiler.set_stance("default", skip_guard_eval_unsafe=True):  # as PPOUpdate runs after warm-up
+        rows.append(("  the same, Dynamo's guards skipped (PPOUpdate after its first call)",
+                     timed(lambda: step(compiled), 100)))
     flops = 3 * 2 * b * sum(p.numel() for p in (*net.mlp.parameters(), *critic.module.mlp.parameters()) if p.ndim == 2)
-    matmul = timed(lambda: torch.randn(b, 128) @ torch.randn(128, 128), 300)
-    rate = 2 * b * 128 * 128 / (matmul * 1e-3)
+    x, w = torch.randn(b, 128), torch.randn(128, 128)  # made outside the timing: drawing them costs as much
+    rate = 2 * b * 128 * 128 / (timed(lambda: x @ w, 1000) * 1e-3)
     rows.append((f"  arithmetic floor at this machine's matmul rate ({rate / 1e9:.0f} GFLOP/s on one thread)",
                  flops / rate * 1e3))
     lines = ["| component | ms per call |", "|---|---|"] + [f"| {name} | {ms:.3f} |" for name, ms in rows]

@@ -239,10 +239,11 @@ def make_loss(actor: ProbabilisticActor, critic: KeyModule, *, clip: float = 0.2
 
 class PPOUpdate:
     """U epochs of clipped PPO over one collected batch: advantages with the critic of each epoch,
-    then every minibatch once, each indexing only the loss's keys (a minibatch's cost is mostly
-    TorchRL's per-key plumbing). With ``compile``, a minibatch's forward and backward pass is one
-    ``torch.compile``d function (TorchRL's own PPO recipes compile their update too; here 4.5
-    against 6.9 ms a minibatch, benchmarks/README.md ``training_throughput_isolated``).
+    then every minibatch once: the loss's keys only (a minibatch's cost is mostly TorchRL's per-key
+    plumbing), shuffled once an epoch in one gather. With ``compile``, a minibatch's forward and
+    backward pass is one ``torch.compile``d function (TorchRL's own PPO recipes compile their update
+    too), its guards skipped after the first call (benchmarks/README.md
+    ``training_throughput_isolated`` times each).
 
     Args:
         loss_module: a :func:`make_loss` loss; its parameters are what ``optim`` steps.
@@ -277,6 +278,7 @@ class PPOUpdate:
         self.keys += ["advantage", "value_target", "state_value"]
         self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if loss_module.entropy_bonus else [])
         self.grad_step = torch.compile(self._grad_step) if compile else self._grad_step
+        self.compiled, self.warmed_up = compile, False
 
     def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
         terms = self.loss_module(minibatch)
@@ -289,19 +291,30 @@ class PPOUpdate:
         losses, threads = [], torch.get_num_threads()
         if self.threads:
             torch.set_num_threads(self.threads)
+        # Once the first call has compiled the step for every minibatch shape a run has (its batch
+        # size is fixed, so are its chunks), Dynamo's guards re-check only what cannot change: on
+        # the loss module and the minibatch tensordict they cost 0.9 of a compiled minibatch's
+        # 5.2 ms here. Skipped, the same compiled graphs run (the same numbers); where none fits,
+        # torch raises rather than recompile.
+        stance = torch.compiler.set_stance("default", skip_guard_eval_unsafe=self.compiled and self.warmed_up)
         try:
-            for _ in range(self.epochs):
-                self._epoch(batch, losses)
+            with stance:
+                for _ in range(self.epochs):
+                    self._epoch(batch, losses)
         finally:
             torch.set_num_threads(threads)
+        self.warmed_up = True
         return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
 
     def _epoch(self, batch: TensorDictBase, losses: list) -> None:
         with torch.no_grad():
             self.advantage(batch)  # with the critic of this epoch
         flat = batch.select(*self.keys, strict=False).reshape(-1)
-        for idx in torch.randperm(flat.shape[0]).chunk(self.minibatches):
+        order = torch.randperm(flat.shape[0])
+        sizes = [len(idx) for idx in order.chunk(self.minibatches)]
+        # one gather for the epoch, then views: the same minibatches as indexing each chunk
+        for minibatch in flat[order].split(sizes):
             self.optim.zero_grad()
-            losses.append(self.grad_step(flat[idx]))
+            losses.append(self.grad_step(minibatch))
             torch.nn.utils.clip_grad_norm_(self.loss_module.parameters(), self.max_grad_norm)
             self.optim.step()

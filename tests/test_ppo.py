@@ -1,5 +1,6 @@
 """PPO pieces against hand computations and TorchRL's own modules: the n-step return, the running
-normaliser, the fixed exploration std, and the one-module collection policy."""
+normaliser, the fixed exploration std, the one-module collection policy, and the PPO update's
+minibatches, eager and compiled."""
 
 import numpy as np
 import pytest
@@ -9,7 +10,17 @@ from tensordict.nn import TensorDictModule
 from torchrl.data import Bounded
 from torchrl.envs import ExplorationType, set_exploration_type
 
-from mol_torchrl.ppo import FixedNormalScale, NStepAdvantage, RunningNorm, collection_policy, make_actor_critic
+from mol_torchrl.envs import OBSERVATION_DIM
+from mol_torchrl.ppo import (
+    FixedNormalScale,
+    NStepAdvantage,
+    PPOUpdate,
+    RunningNorm,
+    collection_policy,
+    make_actor_critic,
+    make_advantage,
+    make_loss,
+)
 
 
 class ValueInObservation(torch.nn.Module):
@@ -145,3 +156,64 @@ def test_collection_policy_is_the_probabilistic_actor(std):
         torch.testing.assert_close(ours["action"], ours["loc"], atol=0, rtol=0)
         for key in keys:
             torch.testing.assert_close(ours[key], theirs[key], atol=0, rtol=0, msg=key)  # bit for bit
+
+
+def random_rollout(n=4, steps=7, seed=1):
+    """A collected batch's keys, random: 28 samples, so 3 minibatches have two sizes (10 and 8)."""
+    g = torch.Generator().manual_seed(seed)
+    flags = {key: torch.zeros(n, steps, 1, dtype=torch.bool) for key in ("done", "terminated", "truncated")}
+    return TensorDict(
+        observation=torch.randn(n, steps, OBSERVATION_DIM, generator=g), command=torch.rand(n, steps, 3, generator=g),
+        action=torch.rand(n, steps, 12, generator=g) * 2 - 1, action_log_prob=-torch.rand(n, steps, generator=g) * 5,
+        next=TensorDict(observation=torch.randn(n, steps, OBSERVATION_DIM, generator=g),
+                        command=torch.rand(n, steps, 3, generator=g), reward=torch.randn(n, steps, 1, generator=g),
+                        **flags, batch_size=[n, steps]),
+        batch_size=[n, steps],
+    )
+
+
+def ppo_update(compile, seed=0):
+    torch.manual_seed(seed)
+    actor, critic, _ = make_actor_critic(Bounded(-1.0, 1.0, shape=(4, 12)), OBSERVATION_DIM)
+    loss = make_loss(actor, critic)
+    optim = torch.optim.Adam(loss.parameters(), lr=1e-3)
+    return loss, PPOUpdate(loss, make_advantage("gae", critic), optim, epochs=2, minibatches=3, compile=compile)
+
+
+def test_update_steps_on_the_chunks_of_one_permutation_per_epoch():
+    loss, update = ppo_update(compile=False)
+    ref_loss, ref = ppo_update(compile=False)
+    start = [p.detach().clone() for p in loss.parameters()]
+    batch, ref_batch = random_rollout(), random_rollout()
+    torch.manual_seed(5)
+    update(batch)
+    torch.manual_seed(5)  # the loop written out: each chunk of the epoch's permutation indexed
+    for _ in range(2):
+        with torch.no_grad():
+            ref.advantage(ref_batch)
+        flat = ref_batch.select(*ref.keys, strict=False).reshape(-1)
+        for idx in torch.randperm(flat.shape[0]).chunk(3):
+            ref.optim.zero_grad()
+            ref.grad_step(flat[idx])
+            torch.nn.utils.clip_grad_norm_(ref_loss.parameters(), 1.0)
+            ref.optim.step()
+    assert not all(torch.equal(a, b) for a, b in zip(loss.parameters(), start))
+    for a, b in zip(loss.parameters(), ref_loss.parameters()):
+        assert torch.equal(a, b)
+
+
+def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
+    """The compiled step (both minibatch sizes compiled by the first call, Dynamo's guards skipped
+    from the second on) follows the eager update over three calls."""
+    (loss, update), (eager_loss, eager) = ppo_update(compile=True), ppo_update(compile=False)
+    batch = random_rollout()
+    for call in range(3):
+        torch.manual_seed(call)
+        losses = update(batch.clone())
+        torch.manual_seed(call)
+        eager_losses = eager(batch.clone())
+        assert update.warmed_up
+        for name in losses:
+            assert losses[name] == pytest.approx(eager_losses[name], rel=1e-4, abs=1e-6), (call, name)
+    for a, b in zip(loss.parameters(), eager_loss.parameters()):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
