@@ -17,7 +17,7 @@ from mol_torchrl.curriculum import (
     ObjectiveSpace,
     parse_curriculum,
 )
-from mol_torchrl.curriculum.variants import IMMIGRANT_SHARE, variant_options
+from mol_torchrl.curriculum.variants import variant_options
 
 SPACE = CommandSpace()
 
@@ -35,6 +35,7 @@ def test_labels_parse_and_bad_ones_are_refused():
     for label, message in [("cmaes+magnitude", "'cmaes' is not one of"), ("nsga2+faster", "unknown variant 'faster'"),
                            ("random+magnitude", "MOL curricula"), ("nsga2+magnitude+progress", "at most one fitness"),
                            ("nsga2+immigrants+immigrants", "named twice"),
+                           ("nsga2+immigrants+immigrants50", "at most one immigrant share"),
                            ("moead+spread", "change NSGA-II's survival")]:
         with pytest.raises(ValueError, match=message):
             parse_curriculum(label)
@@ -138,14 +139,16 @@ def test_spread_survives_by_the_two_space_crowding():
     assert not torch.equal(plain.parents["command"], spread.parents["command"])
 
 
-def test_immigrants_replace_a_quarter_of_the_offspring_with_uniform_draws():
+@pytest.mark.parametrize("name, share", [("immigrants", 0.25), ("immigrants50", 0.5)])
+def test_immigrants_replace_their_share_of_the_offspring_with_uniform_draws(name, share):
     n = 40
-    plain, variant = NSGA2Curriculum(SPACE, n, seed=5), NSGA2Curriculum(SPACE, n, seed=5, immigrants=IMMIGRANT_SHARE)
+    plain = NSGA2Curriculum(SPACE, n, seed=5)
+    variant = NSGA2Curriculum(SPACE, n, seed=5, **variant_options([name], SPACE))
     for curriculum in (plain, variant):
         first = curriculum.ask()
         curriculum.tell(first.set("objectives", torch.rand(n, 4, generator=torch.Generator().manual_seed(9))))
     bred, mixed = plain.ask()["command"], variant.ask()["command"]
-    k = round(IMMIGRANT_SHARE * n)
+    k = round(share * n)
     assert torch.equal(bred[: n - k], mixed[: n - k])  # the same offspring, then k immigrants
     assert not torch.equal(bred[n - k :], mixed[n - k :])
 

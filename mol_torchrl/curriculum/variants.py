@@ -35,6 +35,13 @@ population for asking for faster or harder commands. Each variant below changes 
   command space instead of bred from parents: random immigrants (Grefenstette 1992, "Genetic
   algorithms for changing environments"), the classic remedy when fitness drifts under the
   population, as it does here while the policy learns.
+- ``immigrants50`` (offspring): half of each generation uniform, the curriculum choosing the other
+  half: Prioritized Level Replay's default split between new levels and replayed ones (Jiang,
+  Grefenstette & Rocktaschel 2021, "Prioritized Level Replay", replay probability 0.5). Across the
+  screening's 24 trials the grid distance tracks the grid coverage of the trained commands
+  (Spearman rho -0.74), Random covers 31% and a quarter of immigrants lifts NSGA-II from 11% to
+  20-26%; at half the population is halfway between Random's sampling and the paper's, which asks
+  whether the curriculum's half adds anything to uniform sampling.
 - ``spread`` (selection, NSGA-II only): survival's split front is cut, and the tournaments are
   decided, by the Omni-optimizer's crowding (Deb & Tiwari 2008, "Omni-optimizer: A generic
   evolutionary algorithm for single and multi-objective optimization"; pymoo's
@@ -60,6 +67,7 @@ from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.task.command_space import CommandSpace
 
 IMMIGRANT_SHARE = 0.25  # of each generation's commands, for the "immigrants" variant
+HALF_IMMIGRANT_SHARE = 0.5  # for "immigrants50"
 TRACKING_FLOOR = 0.25  # |c| below which "learnability" judges |v - c| against this: half the grid's spacing
 
 
@@ -149,7 +157,7 @@ class Learnability(StatelessFitness):
 
 
 FITNESS = {"magnitude": MagnitudeFitness, "progress": LearningProgress, "learnability": Learnability}
-OFFSPRING = {"immigrants": IMMIGRANT_SHARE}
+OFFSPRING = {"immigrants": IMMIGRANT_SHARE, "immigrants50": HALF_IMMIGRANT_SHARE}
 SURVIVAL = ("spread",)  # NSGA-II's survival; MOEA/D has none to change
 VARIANTS = (*FITNESS, *OFFSPRING, *SURVIVAL)
 
@@ -172,6 +180,8 @@ def parse_curriculum(label: str) -> tuple[str, list[str]]:
         raise ValueError(f"curriculum {label!r}: at most one fitness variant of {list(FITNESS)}.")
     if len(set(variants)) != len(variants):
         raise ValueError(f"curriculum {label!r}: a variant is named twice.")
+    if sum(v in OFFSPRING for v in variants) > 1:
+        raise ValueError(f"curriculum {label!r}: at most one immigrant share of {list(OFFSPRING)}.")
     return name, variants
 
 
