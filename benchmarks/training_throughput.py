@@ -253,7 +253,7 @@ def isolate() -> str:
         rows.append(("  the same, Dynamo's guards skipped (PPOUpdate after its first call)",
                      timed(lambda: step(compiled), 100)))
     flops = 3 * 2 * b * sum(p.numel() for p in (*net.mlp.parameters(), *critic.module.mlp.parameters()) if p.ndim == 2)
-    x, w = torch.randn(b, 128), torch.randn(128, 128)  # made outside the timing: drawing them costs as much
+    x, w = torch.randn(b, 128), torch.randn(128, 128)  # drawn outside the timing: drawing costs more than the product
     rate = 2 * b * 128 * 128 / (timed(lambda: x @ w, 1000) * 1e-3)
     rows.append((f"  arithmetic floor at this machine's matmul rate ({rate / 1e9:.0f} GFLOP/s on one thread)",
                  flops / rate * 1e3))

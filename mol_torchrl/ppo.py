@@ -278,7 +278,7 @@ class PPOUpdate:
         self.keys += ["advantage", "value_target", "state_value"]
         self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if loss_module.entropy_bonus else [])
         self.grad_step = torch.compile(self._grad_step) if compile else self._grad_step
-        self.compiled, self.warmed_up = compile, False
+        self._skip_guards, self._warming_up = False, compile  # guards skipped once warm (see _step)
 
     def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
         terms = self.loss_module(minibatch)
@@ -291,20 +291,34 @@ class PPOUpdate:
         losses, threads = [], torch.get_num_threads()
         if self.threads:
             torch.set_num_threads(self.threads)
-        # Once the first call has compiled the step for every minibatch shape a run has (its batch
-        # size is fixed, so are its chunks), Dynamo's guards re-check only what cannot change: on
-        # the loss module and the minibatch tensordict they cost 0.9 of a compiled minibatch's
-        # 5.2 ms here. Skipped, the same compiled graphs run (the same numbers); where none fits,
-        # torch raises rather than recompile.
-        stance = torch.compiler.set_stance("default", skip_guard_eval_unsafe=self.compiled and self.warmed_up)
         try:
-            with stance:
-                for _ in range(self.epochs):
-                    self._epoch(batch, losses)
+            for _ in range(self.epochs):
+                self._epoch(batch, losses)
         finally:
             torch.set_num_threads(threads)
-        self.warmed_up = True
+        if self._warming_up:
+            self._skip_guards, self._warming_up = True, False
         return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
+
+    def _step(self, minibatch: TensorDictBase) -> torch.Tensor:
+        """The (compiled) forward and backward pass of one minibatch. After the first call every
+        minibatch size of a run is compiled (its batch size is fixed, so are its chunks), and
+        Dynamo's guards, which check on every call that the loss module and the minibatch still
+        fit a compiled graph (0.8 of 4.6 ms a compiled minibatch, benchmarks/README.md
+        ``training_throughput_isolated``), are skipped: the same graphs run, so the same numbers.
+        What stays checked is the minibatch's shapes and dtypes; what the recipe never changes
+        between updates (the modules' attributes, train mode, grad mode) is no longer looked at.
+        A minibatch no compiled graph fits raises in torch; guards are then back on for good."""
+        if not self._skip_guards:
+            return self.grad_step(minibatch)
+        try:
+            with torch.compiler.set_stance("default", skip_guard_eval_unsafe=True):
+                return self.grad_step(minibatch)
+        except RuntimeError as error:  # raised before the graph runs: nothing was computed
+            if "skip_guard_eval_unsafe" not in str(error):
+                raise
+            self._skip_guards = False
+            return self.grad_step(minibatch)
 
     def _epoch(self, batch: TensorDictBase, losses: list) -> None:
         with torch.no_grad():
@@ -315,6 +329,6 @@ class PPOUpdate:
         # one gather for the epoch, then views: the same minibatches as indexing each chunk
         for minibatch in flat[order].split(sizes):
             self.optim.zero_grad()
-            losses.append(self.grad_step(minibatch))
+            losses.append(self._step(minibatch))
             torch.nn.utils.clip_grad_norm_(self.loss_module.parameters(), self.max_grad_norm)
             self.optim.step()

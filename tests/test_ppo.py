@@ -203,17 +203,53 @@ def test_update_steps_on_the_chunks_of_one_permutation_per_epoch():
 
 
 def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
-    """The compiled step (both minibatch sizes compiled by the first call, Dynamo's guards skipped
-    from the second on) follows the eager update over three calls."""
+    """The first call compiles both minibatch sizes (10 and 8); the next two run those graphs
+    with Dynamo's guards skipped and compile nothing more, and the losses and parameters follow
+    the eager update's."""
+    from torch._dynamo.eval_frame import _is_skip_guard_eval_unsafe_stance
+    from torch._dynamo.utils import counters
+
     (loss, update), (eager_loss, eager) = ppo_update(compile=True), ppo_update(compile=False)
+    compiled_step, skipped = update.grad_step, []
+
+    def recording_step(minibatch):
+        skipped.append(_is_skip_guard_eval_unsafe_stance())
+        return compiled_step(minibatch)
+
+    update.grad_step = recording_step
     batch = random_rollout()
     for call in range(3):
         torch.manual_seed(call)
         losses = update(batch.clone())
         torch.manual_seed(call)
         eager_losses = eager(batch.clone())
-        assert update.warmed_up
+        if call == 0:
+            graphs = counters["stats"]["unique_graphs"]
         for name in losses:
             assert losses[name] == pytest.approx(eager_losses[name], rel=1e-4, abs=1e-6), (call, name)
+    assert skipped == [False] * 6 + [True] * 12  # 2 epochs x 3 minibatches a call
+    assert counters["stats"]["unique_graphs"] == graphs
     for a, b in zip(loss.parameters(), eager_loss.parameters()):
         torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_a_minibatch_no_compiled_graph_fits_turns_the_guards_back_on():
+    """Skipping guards makes torch raise where a new graph would be needed; the update then
+    steps with the guards on (compiling that graph) and keeps them on."""
+    loss, update = ppo_update(compile=False)
+    calls = []
+
+    def step_that_needs_a_new_graph(minibatch):
+        calls.append(torch._dynamo.eval_frame._is_skip_guard_eval_unsafe_stance())
+        if calls[-1]:
+            raise RuntimeError("Recompilation triggered with skip_guard_eval_unsafe stance.")
+        return update._grad_step(minibatch)
+
+    update.grad_step, update._warming_up = step_that_needs_a_new_graph, True
+    batch = random_rollout()
+    update(batch.clone())
+    assert calls == [False] * 6
+    update(batch.clone())  # the first minibatch raises under the stance, then every step is guarded
+    assert calls == [False] * 6 + [True] + [False] * 6
+    update(batch.clone())
+    assert calls == [False] * 6 + [True] + [False] * 12

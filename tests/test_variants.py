@@ -149,8 +149,9 @@ def test_immigrants_replace_their_share_of_the_offspring_with_uniform_draws(name
         curriculum.tell(first.set("objectives", torch.rand(n, 4, generator=torch.Generator().manual_seed(9))))
     bred, mixed = plain.ask()["command"], variant.ask()["command"]
     k = round(share * n)
+    assert variant.immigrants == share
     assert torch.equal(bred[: n - k], mixed[: n - k])  # the same offspring, then k immigrants
-    assert not torch.equal(bred[n - k :], mixed[n - k :])
+    assert (bred[n - k :] != mixed[n - k :]).any(-1).all()
 
 
 def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():

@@ -36,12 +36,13 @@ population for asking for faster or harder commands. Each variant below changes 
   algorithms for changing environments"), the classic remedy when fitness drifts under the
   population, as it does here while the policy learns.
 - ``immigrants50`` (offspring): half of each generation uniform, the curriculum choosing the other
-  half: Prioritized Level Replay's default split between new levels and replayed ones (Jiang,
-  Grefenstette & Rocktaschel 2021, "Prioritized Level Replay", replay probability 0.5). Across the
-  screening's 24 trials the grid distance tracks the grid coverage of the trained commands
-  (Spearman rho -0.74), Random covers 31% and a quarter of immigrants lifts NSGA-II from 11% to
-  20-26%; at half the population is halfway between Random's sampling and the paper's, which asks
-  whether the curriculum's half adds anything to uniform sampling.
+  half: the even split of Prioritized Level Replay's fixed replay schedule (Jiang, Grefenstette &
+  Rocktaschel 2021, "Prioritized Level Replay"; its reference code's ``level_replay_nu`` = 0.5, the
+  probability of a new level instead of a replayed one). In the screening (benchmarks/README.md,
+  ``screen_variants``) the grid distance falls with the grid coverage of the trained commands, and
+  a quarter of immigrants raises NSGA-II's coverage from 10-12% to 20% (Random's: 31%); a half
+  sits midway between Random's sampling and the paper's, and asks whether the curriculum's half
+  adds anything to uniform sampling.
 - ``spread`` (selection, NSGA-II only): survival's split front is cut, and the tournaments are
   decided, by the Omni-optimizer's crowding (Deb & Tiwari 2008, "Omni-optimizer: A generic
   evolutionary algorithm for single and multi-objective optimization"; pymoo's
@@ -66,8 +67,6 @@ from tensordict import TensorDict
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.task.command_space import CommandSpace
 
-IMMIGRANT_SHARE = 0.25  # of each generation's commands, for the "immigrants" variant
-HALF_IMMIGRANT_SHARE = 0.5  # for "immigrants50"
 TRACKING_FLOOR = 0.25  # |c| below which "learnability" judges |v - c| against this: half the grid's spacing
 
 
@@ -157,7 +156,7 @@ class Learnability(StatelessFitness):
 
 
 FITNESS = {"magnitude": MagnitudeFitness, "progress": LearningProgress, "learnability": Learnability}
-OFFSPRING = {"immigrants": IMMIGRANT_SHARE, "immigrants50": HALF_IMMIGRANT_SHARE}
+OFFSPRING = {"immigrants": 0.25, "immigrants50": 0.5}  # the share of each generation's commands drawn uniformly
 SURVIVAL = ("spread",)  # NSGA-II's survival; MOEA/D has none to change
 VARIANTS = (*FITNESS, *OFFSPRING, *SURVIVAL)
 
