@@ -65,6 +65,23 @@ def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: st
     plt.close(fig)
 
 
+def plot_immigrants(commands: torch.Tensor, immigrant: torch.Tensor, path: str | Path, title: str = "") -> None:
+    """A generation's told commands in command space: bred from parents (blue) or drawn uniformly
+    by an immigrants variant (orange)."""
+    fig = plt.figure(figsize=(5, 4.5), dpi=120)
+    ax = fig.add_subplot(projection="3d")
+    c, mask = commands.detach().cpu(), immigrant.detach().cpu().bool()
+    for rows, colour, label in ((~mask, "tab:blue", "bred"), (mask, "tab:orange", "immigrant (uniform)")):
+        ax.scatter(c[rows, 0], c[rows, 1], c[rows, 2], c=colour, s=18, depthshade=False,
+                   label=f"{label}: {int(rows.sum())}")
+    ax.legend(loc="upper left")
+    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 VARIANT_LABELS = {"magnitude": "achieved speed factor |normalize(v)| / sqrt(d)",
                   "progress": "learning progress |r(c) - r(nearest earlier c)|",
                   "learnability": "learnability 4 q (1 - q), q = 1 - |v - c| / |c|"}

@@ -44,7 +44,7 @@ from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
-from mol_torchrl.plots import plot_eval_curve, plot_population, plot_reward_curve, plot_variant
+from mol_torchrl.plots import plot_eval_curve, plot_immigrants, plot_population, plot_reward_curve, plot_variant
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
 from mol_torchrl.task import REWARD_TERMS, CommandSpace, TrackingRewardConfig, VelocityCommand, batch_reward_terms
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
@@ -472,6 +472,10 @@ def final_metrics(run: Run, timer: Timer) -> dict:
     if variant is not None and variant.last is not None:  # what the variant's fitness saw, last generation
         plot_variant(variant.last_commands, variant.last, variant.name, out / "variant.png",
                      title=f"{cfg.curriculum}: the last generation's {variant.name}")
+    told = run.curriculum.last_told
+    if told is not None and "immigrant" in told.keys():  # an immigrants variant: which commands were uniform
+        plot_immigrants(told["command"], told["immigrant"], out / "immigrants.png",
+                        title=f"{cfg.curriculum}\nthe last generation: bred and immigrants")
     return metrics
 
 

@@ -152,6 +152,20 @@ def test_immigrants_replace_their_share_of_the_offspring_with_uniform_draws(name
     assert variant.immigrants == share
     assert torch.equal(bred[: n - k], mixed[: n - k])  # the same offspring, then k immigrants
     assert (bred[n - k :] != mixed[n - k :]).any(-1).all()
+    assert variant.ask()["immigrant"].tolist() == [False] * (n - k) + [True] * k  # marked for the viewer
+    assert "immigrant" not in plain.ask().keys()
+
+
+@pytest.mark.parametrize("cls", [NSGA2Curriculum, MOEADCurriculum])
+def test_only_bred_generations_have_immigrants(cls):
+    """The first generation is all uniform draws: none is marked; from the second on, the share."""
+    curriculum = cls(SPACE, 20, seed=3, immigrants=0.5)
+    first = curriculum.ask()
+    n = first.shape[0]
+    assert not first["immigrant"].any()
+    curriculum.tell(first.set("objectives", torch.rand(n, 4, generator=torch.Generator().manual_seed(1))))
+    assert int(curriculum.ask()["immigrant"].sum()) == round(0.5 * n)
+    assert curriculum.last_told["immigrant"].shape == (n,)
 
 
 def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():
@@ -217,3 +231,28 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
     views = {f"/{space}/{v}" for space in ("objective_space", "command_space")
              for v in ("magnitude", "progress", "learnability")}
     assert not views & entities, views & entities
+
+
+def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path):
+    """A run of nsga2+immigrants50 records, for each bred generation, its uniform draws (half of 8)
+    in command space, and writes immigrants.png; the paper's nsga2 does neither."""
+    import sys
+    from pathlib import Path
+
+    from rerun.chunk import RrdReader
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
+    import ppo_mol
+
+    recording = tmp_path / "run.rrd"
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", "nsga2+immigrants50",
+                  "--rerun", f"save:{recording}", "--out", str(tmp_path / "run")])
+    logged = []
+    for chunk in RrdReader(str(recording)).stream():
+        batch = chunk.to_record_batch()
+        if chunk.entity_path == "/command_space/immigrants" and "Points3D:positions" in batch.schema.names:
+            logged.extend(batch.column("Points3D:positions").to_pylist())
+    assert [len(points) for points in logged] == [4, 4]  # smoke: 3 generations of 8, the first not bred
+    assert (tmp_path / "run" / "immigrants.png").is_file()
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "paper")])
+    assert not (tmp_path / "paper" / "immigrants.png").exists()

@@ -66,6 +66,7 @@ class Curriculum(abc.ABC):
         self.generator.manual_seed(seed if seed is not None else int(torch.randint(2**62, ()).item()))
         self.generation = 0
         self._asked: TensorDict | None = None
+        self.last_told: TensorDict | None = None
         self.fitness = fitness  # a named variant's re-scoring of the told objectives (curriculum.variants)
 
     # ---------------------------------------------------------------- the interface
@@ -103,6 +104,7 @@ class Curriculum(abc.ABC):
             told.set("paper_objectives", objectives)
             told.set("objectives", check_objectives(self.fitness(told).to(self.device).float()))
         self._tell(told)
+        self.last_told = told  # for the viewer and the PNGs; not checkpointed
         self._asked = None
         self.generation += 1
 

@@ -27,6 +27,7 @@ from mol_torchrl.curriculum.operators import (
     PAPER_MUTATION,
     PAPER_STRENGTH,
     Schedule,
+    immigrant_mask,
     make_offspring,
     with_immigrants,
 )
@@ -149,6 +150,11 @@ class MOEADCurriculum(Curriculum):
         )
         children = children[:n]  # the first child of each subproblem's pair
         return with_immigrants(children, self.immigrants, self.space, self.generator)
+
+    def _annotate(self, asked: TensorDict) -> None:
+        if self.immigrants > 0:  # which commands were drawn uniformly, for the viewer and the PNG
+            bred = self.solutions is not None  # the first generation is all uniform draws, none immigrants
+            asked["immigrant"] = immigrant_mask(asked.shape[0], self.immigrants if bred else 0.0, self.device)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

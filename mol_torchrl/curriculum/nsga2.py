@@ -27,6 +27,7 @@ from mol_torchrl.curriculum.operators import (
     PAPER_STRENGTH,
     Schedule,
     binary_tournament,
+    immigrant_mask,
     make_offspring,
     with_immigrants,
 )
@@ -101,6 +102,11 @@ class NSGA2Curriculum(Curriculum):
             strength=self.strength(g),
         )
         return with_immigrants(children[:n], self.immigrants, self.space, self.generator)
+
+    def _annotate(self, asked: TensorDict) -> None:
+        if self.immigrants > 0:  # which commands were drawn uniformly, for the viewer and the PNG
+            bred = self.parents is not None  # the first generation is all uniform draws, none immigrants
+            asked["immigrant"] = immigrant_mask(asked.shape[0], self.immigrants if bred else 0.0, self.device)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

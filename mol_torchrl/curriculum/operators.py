@@ -118,8 +118,15 @@ def make_offspring(
 def with_immigrants(children: torch.Tensor, share: float, space: CommandSpace, generator: torch.Generator):
     """Replace the last ``round(share * n)`` of ``children`` [n, d] by uniform draws over ``space``
     (random immigrants; the children come in random order already). ``share`` 0 draws nothing."""
-    k = round(share * children.shape[0])
+    k = int(immigrant_mask(children.shape[0], share).sum())
     if k == 0:
         return children
     immigrants = space.sample(k, generator=generator).to(children.device, children.dtype)
     return torch.cat((children[: children.shape[0] - k], immigrants))
+
+
+def immigrant_mask(n: int, share: float, device: torch.device | str | None = None) -> torch.Tensor:
+    """Which of :func:`with_immigrants`' ``n`` rows are uniform draws: the last ``round(share * n)``."""
+    mask = torch.zeros(n, dtype=torch.bool, device=device)
+    mask[n - round(share * n):] = True
+    return mask

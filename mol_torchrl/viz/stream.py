@@ -121,7 +121,8 @@ class RerunStream:
     def log_generation(self, generation: int, population, fitness=None, adr_range=None,
                        simulations: int | None = None) -> None:
         """The population in command space (coloured by Pareto rank, sized by fitness), each
-        command's achieved velocity with a line to it, and the projected points in objective space;
+        command's achieved velocity with a line to it, an immigrants variant's uniform draws
+        (orange), and the projected points in objective space;
         on the ``generation`` timeline and, given ``simulations``, on the curves' timeline too (the
         one the default blueprint opens on)."""
         self.rec.set_time("generation", sequence=int(generation))
@@ -148,6 +149,11 @@ class RerunStream:
             ranks_fit = front_order(fitness["objectives"].float()).cpu().numpy()
             self.rec.log("objective_space/achieved", rr.Points3D(projected[:, :3], colors=rank_colors(ranks_fit),
                                                                  radii=0.02))
+        if fitness is not None and "immigrant" in fitness.keys() and bool(fitness["immigrant"].any()):
+            immigrant = fitness["immigrant"].cpu().numpy().astype(bool)  # an immigrants variant's uniform draws
+            told = fitness["command"].detach().cpu().float().numpy()[immigrant]
+            self.rec.log("command_space/immigrants", rr.Points3D(told, colors=[255, 140, 0], radii=0.03,
+                                                                 labels=["immigrant"] * len(told)))
         if adr_range is not None:
             low, high = (np.asarray(x, dtype=float) for x in adr_range)
             self.rec.log("command_space/adr_range", rr.Boxes3D(mins=[low], sizes=[high - low], colors=[255, 170, 0]))
