@@ -473,7 +473,7 @@ def final_metrics(run: Run, timer: Timer) -> dict:
         plot_variant(variant.last_commands, variant.last, variant.name, out / "variant.png",
                      title=f"{cfg.curriculum}: the last generation's {variant.name}")
     told = run.curriculum.last_told
-    if told is not None and "immigrant" in told.keys():  # an immigrants variant: which commands were uniform
+    if told is not None and "immigrant" in told.keys() and bool(told["immigrant"].any()):  # an immigrants variant
         plot_immigrants(told["command"], told["immigrant"], out / "immigrants.png",
                         title=f"{cfg.curriculum}\nthe last generation: bred and immigrants")
     return metrics

@@ -157,15 +157,25 @@ def test_immigrants_replace_their_share_of_the_offspring_with_uniform_draws(name
 
 
 @pytest.mark.parametrize("cls", [NSGA2Curriculum, MOEADCurriculum])
-def test_only_bred_generations_have_immigrants(cls):
-    """The first generation is all uniform draws: none is marked; from the second on, the share."""
-    curriculum = cls(SPACE, 20, seed=3, immigrants=0.5)
-    first = curriculum.ask()
-    n = first.shape[0]
+def test_marked_immigrants_are_the_uniform_draws_of_bred_generations_only(cls):
+    """The first generation (uniform draws all) marks none; from the second on, exactly the commands
+    that differ from the plain curriculum's offspring are marked, round(share n) of them. MOEA/D (50
+    asked: 56 Das-Dennis weights) places them at random subproblems, not always the last ones (whose
+    weights all give objective 0 no weight)."""
+    plain, variant = cls(SPACE, 50, seed=3), cls(SPACE, 50, seed=3, immigrants=0.5)
+    objectives = torch.rand(variant.population_size, 4, generator=torch.Generator().manual_seed(1))
+    first = variant.ask()
     assert not first["immigrant"].any()
-    curriculum.tell(first.set("objectives", torch.rand(n, 4, generator=torch.Generator().manual_seed(1))))
-    assert int(curriculum.ask()["immigrant"].sum()) == round(0.5 * n)
-    assert curriculum.last_told["immigrant"].shape == (n,)
+    for curriculum in (plain, variant):
+        curriculum.tell(curriculum.ask().set("objectives", objectives))
+    assert not variant.last_told["immigrant"].any()
+    bred, mixed = plain.ask(), variant.ask()
+    marked, n = mixed["immigrant"], variant.population_size
+    assert int(marked.sum()) == round(0.5 * n)
+    assert torch.equal(bred["command"][~marked], mixed["command"][~marked])
+    assert (bred["command"][marked] != mixed["command"][marked]).any(-1).all()
+    if cls is MOEADCurriculum:
+        assert variant.weights[marked, 0].max() > 0
 
 
 def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():
@@ -252,7 +262,10 @@ def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path
         batch = chunk.to_record_batch()
         if chunk.entity_path == "/command_space/immigrants" and "Points3D:positions" in batch.schema.names:
             logged.extend(batch.column("Points3D:positions").to_pylist())
-    assert [len(points) for points in logged] == [4, 4]  # smoke: 3 generations of 8, the first not bred
+    assert [len(points) for points in logged] == [0, 4, 4]  # smoke: 3 generations of 8, the first not bred
     assert (tmp_path / "run" / "immigrants.png").is_file()
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "paper")])
+    paper = tmp_path / "paper.rrd"
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--rerun", f"save:{paper}",
+                  "--out", str(tmp_path / "paper")])
     assert not (tmp_path / "paper" / "immigrants.png").exists()
+    assert "/command_space/immigrants" not in {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}

@@ -104,7 +104,7 @@ class Curriculum(abc.ABC):
             told.set("paper_objectives", objectives)
             told.set("objectives", check_objectives(self.fitness(told).to(self.device).float()))
         self._tell(told)
-        self.last_told = told  # for the viewer and the PNGs; not checkpointed
+        self.last_told = told  # for the recipe's immigrants.png; not checkpointed (None after a resume)
         self._asked = None
         self.generation += 1
 

@@ -27,8 +27,8 @@ from mol_torchrl.curriculum.operators import (
     PAPER_MUTATION,
     PAPER_STRENGTH,
     Schedule,
-    immigrant_mask,
     make_offspring,
+    mark_immigrants,
     with_immigrants,
 )
 from mol_torchrl.task.command_space import CommandSpace
@@ -122,6 +122,7 @@ class MOEADCurriculum(Curriculum):
         if not 0.0 <= immigrants <= 1.0:
             raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
         self.immigrants = immigrants
+        self._immigrant: torch.Tensor | None = None  # _ask's immigrant rows, for _annotate
         if not 1 <= neighbors:
             raise ValueError(f"neighbors={neighbors}: expected at least 1.")
         self.weights = weights.float().to(self.device)
@@ -149,12 +150,13 @@ class MOEADCurriculum(Curriculum):
             crossover=self.crossover(g), mutation=self.mutation(g), strength=self.strength(g),
         )
         children = children[:n]  # the first child of each subproblem's pair
-        return with_immigrants(children, self.immigrants, self.space, self.generator)
+        children, self._immigrant = with_immigrants(children, self.immigrants, self.space, self.generator,
+                                                    anywhere=True)  # not always the same subproblems'
+        return children
 
     def _annotate(self, asked: TensorDict) -> None:
-        if self.immigrants > 0:  # which commands were drawn uniformly, for the viewer and the PNG
-            bred = self.solutions is not None  # the first generation is all uniform draws, none immigrants
-            asked["immigrant"] = immigrant_mask(asked.shape[0], self.immigrants if bred else 0.0, self.device)
+        if self.immigrants > 0:  # for the viewer and immigrants.png
+            mark_immigrants(asked, self._immigrant)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

@@ -27,8 +27,8 @@ from mol_torchrl.curriculum.operators import (
     PAPER_STRENGTH,
     Schedule,
     binary_tournament,
-    immigrant_mask,
     make_offspring,
+    mark_immigrants,
     with_immigrants,
 )
 from mol_torchrl.curriculum.pareto import rank_and_crowding
@@ -79,6 +79,7 @@ class NSGA2Curriculum(Curriculum):
         if not 0.0 <= immigrants <= 1.0:
             raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
         self.immigrants = immigrants
+        self._immigrant: torch.Tensor | None = None  # _ask's immigrant rows, for _annotate
         self.spread = spread  # survival by the Omni-optimizer's crowding, over commands too
         self.crossover, self.mutation, self.strength = crossover, mutation, strength
         self.backend = backend
@@ -101,12 +102,12 @@ class NSGA2Curriculum(Curriculum):
             mutation=self.mutation(g),
             strength=self.strength(g),
         )
-        return with_immigrants(children[:n], self.immigrants, self.space, self.generator)
+        children, self._immigrant = with_immigrants(children[:n], self.immigrants, self.space, self.generator)
+        return children
 
     def _annotate(self, asked: TensorDict) -> None:
-        if self.immigrants > 0:  # which commands were drawn uniformly, for the viewer and the PNG
-            bred = self.parents is not None  # the first generation is all uniform draws, none immigrants
-            asked["immigrant"] = immigrant_mask(asked.shape[0], self.immigrants if bred else 0.0, self.device)
+        if self.immigrants > 0:  # for the viewer and immigrants.png
+            mark_immigrants(asked, self._immigrant)
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

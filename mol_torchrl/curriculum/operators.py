@@ -9,6 +9,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import torch
+from tensordict import TensorDict
 
 from mol_torchrl.task.command_space import CommandSpace
 
@@ -115,18 +116,27 @@ def make_offspring(
     return reflect_into(children, space)
 
 
-def with_immigrants(children: torch.Tensor, share: float, space: CommandSpace, generator: torch.Generator):
-    """Replace the last ``round(share * n)`` of ``children`` [n, d] by uniform draws over ``space``
-    (random immigrants; the children come in random order already). ``share`` 0 draws nothing."""
-    k = int(immigrant_mask(children.shape[0], share).sum())
+def with_immigrants(children: torch.Tensor, share: float, space: CommandSpace, generator: torch.Generator,
+                    *, anywhere: bool = False) -> tuple[torch.Tensor, torch.Tensor]:
+    """Replace ``round(share * n)`` of ``children`` [n, d] by uniform draws over ``space`` (random
+    immigrants), and say which (a bool mask [n]). By default the last rows, for children that come
+    in random order (NSGA-II's tournaments); with ``anywhere``, rows drawn at random, for children
+    whose position means something (MOEA/D's: child i is subproblem i's). ``share`` 0 draws nothing."""
+    n = children.shape[0]
+    k = round(share * n)
+    immigrant = torch.zeros(n, dtype=torch.bool, device=children.device)
     if k == 0:
-        return children
-    immigrants = space.sample(k, generator=generator).to(children.device, children.dtype)
-    return torch.cat((children[: children.shape[0] - k], immigrants))
+        return children, immigrant
+    rows = torch.randperm(n, generator=generator)[:k] if anywhere else torch.arange(n - k, n)
+    immigrant[rows.to(children.device)] = True
+    children = children.clone()
+    children[immigrant] = space.sample(k, generator=generator).to(children.device, children.dtype)
+    return children, immigrant
 
 
-def immigrant_mask(n: int, share: float, device: torch.device | str | None = None) -> torch.Tensor:
-    """Which of :func:`with_immigrants`' ``n`` rows are uniform draws: the last ``round(share * n)``."""
-    mask = torch.zeros(n, dtype=torch.bool, device=device)
-    mask[n - round(share * n):] = True
-    return mask
+def mark_immigrants(asked: TensorDict, immigrant: torch.Tensor | None) -> None:
+    """Set ``asked["immigrant"]`` [n]: :func:`with_immigrants`' mask, or none marked (``None``: a
+    first generation, uniform draws all, none of them an immigrant)."""
+    if immigrant is None:
+        immigrant = torch.zeros(asked.shape[0], dtype=torch.bool)
+    asked["immigrant"] = immigrant.to(asked.device)

@@ -32,9 +32,9 @@ population for asking for faster or harder commands. Each variant below changes 
   Curriculum Discovery"), with ``q`` in the success rate's place: where the paper's weight keeps
   the population on mastered commands, this one moves it off them as they are mastered.
 - ``immigrants`` (offspring): a quarter of each generation's commands drawn uniformly over the
-  command space instead of bred from parents: random immigrants (Grefenstette 1992, "Genetic
-  algorithms for changing environments"), the classic remedy when fitness drifts under the
-  population, as it does here while the policy learns.
+  command space instead of bred from parents (MOEA/D: at subproblems drawn at random): random
+  immigrants (Grefenstette 1992, "Genetic algorithms for changing environments"), the classic
+  remedy when fitness drifts under the population, as it does here while the policy learns.
 - ``immigrants50`` (offspring): half of each generation uniform, the curriculum choosing the other
   half: the even split of Prioritized Level Replay's fixed replay schedule (Jiang, Grefenstette &
   Rocktaschel 2021, "Prioritized Level Replay"; its reference code's ``level_replay_nu`` = 0.5, the

@@ -149,11 +149,11 @@ class RerunStream:
             ranks_fit = front_order(fitness["objectives"].float()).cpu().numpy()
             self.rec.log("objective_space/achieved", rr.Points3D(projected[:, :3], colors=rank_colors(ranks_fit),
                                                                  radii=0.02))
-        if fitness is not None and "immigrant" in fitness.keys() and bool(fitness["immigrant"].any()):
-            immigrant = fitness["immigrant"].cpu().numpy().astype(bool)  # an immigrants variant's uniform draws
-            told = fitness["command"].detach().cpu().float().numpy()[immigrant]
-            self.rec.log("command_space/immigrants", rr.Points3D(told, colors=[255, 140, 0], radii=0.03,
-                                                                 labels=["immigrant"] * len(told)))
+        if fitness is not None and "immigrant" in fitness.keys():  # an immigrants variant's uniform draws
+            immigrant = fitness["immigrant"].cpu().numpy().astype(bool)
+            points = fitness["command"].detach().cpu().float().numpy()[immigrant]  # none: clears the last ones
+            self.rec.log("command_space/immigrants", rr.Points3D(points, colors=[255, 140, 0], radii=0.03,
+                                                                 labels=["immigrant"] * len(points)))
         if adr_range is not None:
             low, high = (np.asarray(x, dtype=float) for x in adr_range)
             self.rec.log("command_space/adr_range", rr.Boxes3D(mins=[low], sizes=[high - low], colors=[255, 170, 0]))
