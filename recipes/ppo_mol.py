@@ -144,6 +144,7 @@ def validate(cfg: Config) -> None:
         ("curriculum", _parses(parse_curriculum, cfg.curriculum),
          f"one of {sorted(CURRICULA)}, nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}"),
         ("scenario", cfg.scenario in SCENARIOS, f"one of {sorted(SCENARIOS)}"),
+        ("seed", cfg.seed >= 0, "a non-negative integer (numpy's generators take no negative seed)"),
         ("total_simulations", cfg.total_simulations > 0, "a positive budget"),
         ("num_envs", cfg.num_envs > 0, "a positive number"),
         ("rollouts_per_generation", cfg.rollouts_per_generation >= 1, ">= 1"),

@@ -152,6 +152,7 @@ def test_paper_preset_settings():
     [
         (["--curriculum", "cmaes"], "--curriculum 'cmaes': expected one of"),
         (["--total-simulations", "-5"], "--total-simulations -5: expected a positive budget"),
+        (["--seed", "-3"], "--seed -3: expected a non-negative integer"),
         (["--rollouts-per-generation", "0"], "--rollouts-per-generation 0: expected >= 1"),
         (["--updates-per-rollout", "0"], "--updates-per-rollout 0: expected >= 1"),
         (["--scenario", "uphill"], "--scenario 'uphill'"),
