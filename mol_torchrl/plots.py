@@ -46,11 +46,25 @@ def plot_eval_curve(points: list[dict], standing_still: float, path: str | Path,
     plt.close(fig)
 
 
+def _command_space_axes():
+    """A figure with one 3-D axes over the command space (vx, vy, yaw rate)."""
+    fig = plt.figure(figsize=(5, 4.5), dpi=120)
+    ax = fig.add_subplot(projection="3d")
+    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
+    return fig, ax
+
+
+def _save(fig, ax, path: str | Path, title: str) -> None:
+    ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: str | Path, title: str = "") -> None:
     """The population in command space (vx, vy, yaw rate), coloured by Pareto rank (or by
     :func:`~mol_torchrl.curriculum.pareto.front_order`: rank plus crowding within the front)."""
-    fig = plt.figure(figsize=(5, 4.5), dpi=120)
-    ax = fig.add_subplot(projection="3d")
+    fig, ax = _command_space_axes()
     c = commands.detach().cpu()
     colour = ranks.detach().cpu().float() if ranks is not None else None
     points = ax.scatter(c[:, 0], c[:, 1], c[:, 2], c=colour, cmap="viridis_r", s=18, depthshade=False)
@@ -58,28 +72,19 @@ def plot_population(commands: torch.Tensor, ranks: torch.Tensor | None, path: st
         whole = bool((colour == colour.round()).all())
         label = "Pareto rank" if whole else "Pareto rank (+ crowding: darker = more crowded)"
         fig.colorbar(points, ax=ax, shrink=0.6, label=label)
-    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
-    ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, ax, path, title)
 
 
 def plot_immigrants(commands: torch.Tensor, immigrant: torch.Tensor, path: str | Path, title: str = "") -> None:
     """A generation's told commands in command space: bred from parents (blue) or drawn uniformly
     by an immigrants variant (orange)."""
-    fig = plt.figure(figsize=(5, 4.5), dpi=120)
-    ax = fig.add_subplot(projection="3d")
+    fig, ax = _command_space_axes()
     c, mask = commands.detach().cpu(), immigrant.detach().cpu().bool()
     for rows, colour, label in ((~mask, "tab:blue", "bred"), (mask, "tab:orange", "immigrant (uniform)")):
         ax.scatter(c[rows, 0], c[rows, 1], c[rows, 2], c=colour, s=18, depthshade=False,
                    label=f"{label}: {int(rows.sum())}")
     ax.legend(loc="upper left")
-    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
-    ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, ax, path, title)
 
 
 VARIANT_LABELS = {"magnitude": "achieved speed factor |normalize(v)| / sqrt(d)",
@@ -91,16 +96,11 @@ def plot_variant(commands: torch.Tensor, values: torch.Tensor, name: str, path: 
     """The last generation's told commands in command space, coloured by what a MOL variant's
     fitness saw there (``magnitude``: the speed factor; ``progress``: learning progress; ``learnability``:
     ``4 q (1 - q)``)."""
-    fig = plt.figure(figsize=(5, 4.5), dpi=120)
-    ax = fig.add_subplot(projection="3d")
+    fig, ax = _command_space_axes()
     c, v = commands.detach().cpu(), values.detach().cpu().float()
     points = ax.scatter(c[:, 0], c[:, 1], c[:, 2], c=v, cmap="viridis", s=18, depthshade=False)
     fig.colorbar(points, ax=ax, shrink=0.6, label=VARIANT_LABELS.get(name, name))
-    ax.set(xlabel="vx (m/s)", ylabel="vy (m/s)", zlabel="yaw rate (rad/s)", xlim=(-1, 1), ylim=(-1, 1), zlim=(-1, 1))
-    ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(fig, ax, path, title)
 
 
 def plot_curves(curves: dict[str, list[float]], path: str | Path, title: str = "", xlabel: str = "rollout") -> None:

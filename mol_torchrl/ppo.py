@@ -278,7 +278,7 @@ class PPOUpdate:
         self.keys += ["advantage", "value_target", "state_value"]
         self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if loss_module.entropy_bonus else [])
         self.grad_step = torch.compile(self._grad_step) if compile else self._grad_step
-        self._skip_guards, self._warming_up = False, compile  # guards skipped once warm (see _step)
+        self._skip_guards, self._warm = compile, False  # guards skipped once warm (see _step)
 
     def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
         terms = self.loss_module(minibatch)
@@ -296,8 +296,7 @@ class PPOUpdate:
                 self._epoch(batch, losses)
         finally:
             torch.set_num_threads(threads)
-        if self._warming_up:
-            self._skip_guards, self._warming_up = True, False
+        self._warm = True
         return dict(zip(self.loss_names, torch.stack(losses).mean(0).tolist()))
 
     def _step(self, minibatch: TensorDictBase) -> torch.Tensor:
@@ -309,7 +308,7 @@ class PPOUpdate:
         What stays checked is the minibatch's shapes and dtypes; what the recipe never changes
         between updates (the modules' attributes, train mode, grad mode) is no longer looked at.
         A minibatch no compiled graph fits raises in torch; guards are then back on for good."""
-        if not self._skip_guards:
+        if not (self._skip_guards and self._warm):
             return self.grad_step(minibatch)
         try:
             with torch.compiler.set_stance("default", skip_guard_eval_unsafe=True):

@@ -245,7 +245,7 @@ def test_a_minibatch_no_compiled_graph_fits_turns_the_guards_back_on():
             raise RuntimeError("Recompilation triggered with skip_guard_eval_unsafe stance.")
         return update._grad_step(minibatch)
 
-    update.grad_step, update._warming_up = step_that_needs_a_new_graph, True
+    update.grad_step, update._skip_guards = step_that_needs_a_new_graph, True  # as compile=True sets it
     batch = random_rollout()
     update(batch.clone())
     assert calls == [False] * 6
