@@ -17,7 +17,7 @@ For N envs and a control period, in short interleaved rounds (median of ``--roun
 Env steps per second and the ratio to (a). ``--isolate`` times instead the components named in
 benchmarks/README.md (actor paths, TorchRL module outputs, the PPO minibatch step) one by one.
 
-    python benchmarks/training_throughput.py [--sizes 50 256] [--periods 0.02 0.1] [--rounds 3]
+    python benchmarks/training_throughput.py [--sizes 50 256] [--periods 0.02 0.1] [--rounds 3] [--threads 1]
     python benchmarks/training_throughput.py --isolate
 """
 
@@ -63,14 +63,14 @@ def action_table(n: int) -> torch.Tensor:
 
 
 class Raw:
-    """(a): the env's model in a bare Batch on all cores, random targets, restarted per episode."""
+    """(a): the env's model in a bare Batch on the ladder's cores, random targets, restarted per episode."""
 
-    def __init__(self, n: int, period: float):
+    def __init__(self, n: int, period: float, threads: int):
         env = QuadrupedEnv(n, seed=0, control_period=period)
         env.reset()
         q = env.quadruped
         self.substeps = env.sim.substeps
-        self.batch = Batch(q.mj, n, os.cpu_count())
+        self.batch = Batch(q.mj, n, threads or os.cpu_count())
         self.start = (env.sim.qpos.copy(), env.sim.qvel.copy())
         self.qpos, self.qvel, self.ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
         self.targets = np.clip(q.stand + 0.5 * action_table(n).numpy(), q.ctrl_low, q.ctrl_high)
@@ -132,9 +132,9 @@ class Training:
         run.progress.rollouts += 1
 
 
-def ladder(n: int, period: float, rounds: int, out: Path) -> dict[str, float]:
-    cfg = ppo_mol.Config(num_envs=n, control_period=period, out=str(out / f"n{n}-p{period}"))
-    layers = {"(a) raw mujoco.batch": Raw(n, period), "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
+def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, float]:
+    cfg = ppo_mol.Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
+    layers = {"(a) raw mujoco.batch": Raw(n, period, threads), "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
               "(c) CurriculumCollector + actor": Collection(cfg, n), "(d) recipe training iteration": Training(cfg)}
     times = {name: [] for name in layers}
     for _ in range(rounds):
@@ -266,6 +266,9 @@ def main() -> None:
     parser.add_argument("--sizes", nargs="+", type=int, default=[50, 256])
     parser.add_argument("--periods", nargs="+", type=float, default=[0.02, 0.1])
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--threads", type=int, default=0,
+                        help="cores for every layer (the recipe's --threads; 0: all). 1 is how many seeds train "
+                             "side by side, one a core; its table goes to its own README section")
     parser.add_argument("--out", default="runs/training_throughput")
     parser.add_argument("--isolate", action="store_true", help="time the components one by one instead")
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
@@ -279,18 +282,20 @@ def main() -> None:
     rows = ["| period (s) | N | layer | env steps/s | vs (a) |", "|---|---|---|---|---|"]
     for period in args.periods:
         for n in args.sizes:
-            result = ladder(n, period, args.rounds, Path(args.out))
+            result = ladder(n, period, args.rounds, Path(args.out), args.threads)
             raw = result["(a) raw mujoco.batch"]
             for name, rate in result.items():
                 rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x |")
                 print(rows[-1], flush=True)
+    cores = args.threads or os.cpu_count()
     text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
-            f"{os.cpu_count()} cores; the recipe's defaults but N and the period "
+            f"{cores} of the machine's {os.cpu_count()} cores for every layer (MuJoCo's pool and PPO); the recipe's "
+            f"defaults but N and the period "
             f"(PPO: {ppo_mol.Config.updates_per_rollout} epochs x {ppo_mol.Config.minibatches} minibatches "
             f"per rollout, compiled).\n\n" + "\n".join(rows))
     print(text)
-    if not args.no_write:
-        write_section("training_throughput", text)
+    if not args.no_write:  # one section per thread count: the default table stays the all-cores one
+        write_section("training_throughput" if args.threads == 0 else f"training_throughput_threads{args.threads}", text)
 
 
 if __name__ == "__main__":

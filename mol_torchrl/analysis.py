@@ -182,6 +182,33 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     return lines
 
 
+PREDICTORS = (("curriculum/grid_coverage", "grid coverage"), ("curriculum/cxy_q50", "trained |c_xy| median"))
+
+
+def predictors_table(trials: list[dict]) -> list[str]:
+    """What goes with a low grid distance, per scenario and over every trial: Spearman's rank
+    correlation of each trial's final grid distance with its curriculum's second-half diagnostics
+    (every method's trials together; ADR's and Random's count, they log the same diagnostics)."""
+    rows, measured = [], False
+    for scenario in [*sorted({t["scenario"] for t in trials}), "all"]:
+        runs = [t for t in trials if scenario in ("all", t["scenario"])]
+        cells = []
+        for key, _ in PREDICTORS:
+            pairs = [(r["metrics"]["grid_mean_distance"], second_half_mean(r["metrics"], key)) for r in runs]
+            pairs = [(d, x) for d, x in pairs if not math.isnan(x)]
+            if len(pairs) < 4 or len({x for _, x in pairs}) < 2:
+                cells.append("n/a")
+                continue
+            rho, p = stats.spearmanr(*zip(*pairs))
+            cells.append(f"{rho:+.2f} (p = {p:.2g}, {len(pairs)})")
+            measured = True
+        rows.append(f"| {scenario} | " + " | ".join(cells) + " |")
+    if not measured:
+        return []
+    header = " | ".join(f"{label}: rho (p, trials)" for _, label in PREDICTORS).replace("|c_xy|", "\\|c_xy\\|")
+    return [f"| scenario | {header} |", "|---|" + "---|" * len(PREDICTORS), *rows]
+
+
 def report(trials: list[dict], title: str) -> str:
     """A markdown report: the summary table and the t-tests on both distances."""
     s = summary(trials)
@@ -217,6 +244,12 @@ def report(trials: list[dict], title: str) -> str:
                   "within 0.25 in every axis; survivors' age: generations since a surviving command was "
                   "simulated, n/a for MOEA/D trials that did not log it). Mean +- std over seeds (a count in "
                   "brackets where fewer seeds logged it).", "", *table]
+    table = predictors_table(trials)
+    if table:
+        lines += ["", "## What goes with a low grid distance", "",
+                  "Spearman's rank correlation, over the trials of every method, of the final grid distance with "
+                  "the curriculum's second-half grid coverage and trained |c_xy| median (negative: more coverage, "
+                  "or faster trained commands, with less grid error; figure `grid_vs_coverage.png`).", "", *table]
     return "\n".join(lines) + "\n"
 
 
@@ -252,6 +285,9 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         path = out / f"{metric}.png"
         fig.savefig(path)
         plt.close(fig)
+        paths.append(path)
+    path = _coverage_scatter(trials, methods, scenarios, out / "grid_vs_coverage.png")
+    if path is not None:
         paths.append(path)
     for name, ylabel in (("eval_curves", "grid mean distance"), ("reward_curves", "mean reward per step")):
         fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False)
@@ -297,3 +333,32 @@ def _reward_curves(runs: list[dict]):
     y = np.array([r["metrics"]["mean_reward_curve"][:length] for r in runs])
     per_rollout = runs[0]["metrics"]["simulations"] / max(len(runs[0]["metrics"]["mean_reward_curve"]), 1)
     return np.arange(1, length + 1) * per_rollout, y.mean(0), y.std(0)
+
+
+def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[str], path: Path) -> Path | None:
+    """Each trial's final grid distance against its curriculum's second-half grid coverage, a panel
+    per scenario, a colour per method (the predictors table's picture)."""
+    points = {(t["method"], t["scenario"], second_half_mean(t["metrics"], PREDICTORS[0][0]),
+               t["metrics"]["grid_mean_distance"]) for t in trials}
+    points = [p for p in points if not math.isnan(p[2])]
+    if not points:
+        return None
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
+                             sharex=True, sharey=True)
+    colours = {m: f"C{i % 10}" for i, m in enumerate(methods)}
+    for ax, scenario in zip(axes[0], scenarios):
+        for method in methods:
+            xy = [(x, y) for m, sc, x, y in points if (m, sc) == (method, scenario)]
+            if xy:
+                ax.scatter(*zip(*xy), s=18, color=colours[method], label=method)
+        ax.set_title(scenario)
+        ax.set_xlabel("grid coverage, 2nd half")
+        ax.grid(alpha=0.3)
+        if ax.collections:
+            ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("grid mean distance")
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+    return path
+

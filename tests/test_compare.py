@@ -139,6 +139,34 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     assert moead_row.rstrip(" |").endswith("n/a")  # its survivors' age
 
 
+def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):
+    """Spearman's rho of the final grid distance with the second-half coverage and median |c_xy|,
+    per scenario and over all trials: coverage falling as the distance rises gives -1 in limited,
+    the same trials' median unrelated to it gives about 0; a scenario of too few trials is n/a."""
+    from mol_torchrl.analysis import figures, predictors_table
+
+    def trial(method, scenario, seed, distance, coverage, median):
+        t = fake(method, scenario, seed, distance)
+        t["metrics"]["curriculum_curve"] = [{"curriculum/grid_coverage": coverage, "curriculum/cxy_q50": median}] * 2
+        t["metrics"]["simulations"] = 100
+        return t
+
+    # limited: coverage rises as the distance falls, not linearly (Spearman -1 where Pearson is not)
+    limited = [trial("random", "limited", 0, 0.6, 0.9, 0.3), trial("random", "limited", 1, 0.7, 0.12, 0.1),
+               trial("nsga2", "limited", 0, 0.9, 0.11, 0.4), trial("nsga2", "limited", 1, 1.0, 0.10, 0.2)]
+    back = [trial("random", "back", 0, 0.8, 0.3, 0.5)]  # one trial: nothing to rank
+    lines = predictors_table(limited + back)
+    assert lines[0].startswith("| scenario | grid coverage: rho (p, trials) | trained \\|c_xy\\| median")
+    rows = {line.split(" | ")[0].strip("| "): line for line in lines[2:]}
+    assert set(rows) == {"back", "limited", "all"}
+    assert "| limited | -1.00 (p = 0, 4) | +0.00 (p = 1, 4) |" == rows["limited"]
+    assert rows["back"] == "| back | n/a | n/a |" and ", 5)" in rows["all"]
+    assert predictors_table([fake("random", "limited", s, 0.5) for s in range(4)]) == []  # no diagnostics logged
+    assert "## What goes with a low grid distance" in report(limited + back, "Test")
+    scatter = tmp_path / "grid_vs_coverage.png"
+    assert scatter in figures(limited + back, tmp_path) and scatter.stat().st_size > 10_000
+
+
 def test_presets_cover_the_paper_and_the_ablations():
     assert compare.PRESETS["paper"]["seeds"] == list(range(10))
     assert set(compare.PRESETS["paper"]["scenarios"]) == {"nominal", "limited", "back", "run"}
