@@ -83,6 +83,13 @@ class Raw:
             self.batch.step(nstep=self.substeps)
 
 
+def reset_share(batch: TensorDict) -> float:
+    """The share of a rollout's batch steps [N, T] at which some env ended its episode (and so
+    TorchRL's partial reset ran): what resets cost a layer is this times a reset's cost."""
+    done = batch["next", "done"].reshape(*batch.batch_size)
+    return float(done.any(0).float().mean())
+
+
 class EnvRollout:
     """(b): the env and its task transform, as users compose them, under a random policy."""
 
@@ -91,8 +98,8 @@ class EnvRollout:
         table, step = action_table(n), iter(range(10**9))
         self.policy = lambda td: td.set("action", table[next(step) % 64])
 
-    def rollout(self) -> None:
-        self.env.rollout(STEPS, self.policy, break_when_any_done=False)
+    def rollout(self) -> float:
+        return reset_share(self.env.rollout(STEPS, self.policy, break_when_any_done=False))
 
 
 class Collection:
@@ -105,8 +112,8 @@ class Collection:
                                         rollouts_per_generation=cfg.rollouts_per_generation)
         self.batches = iter(collector)
 
-    def rollout(self) -> None:
-        next(self.batches)
+    def rollout(self) -> float:
+        return reset_share(next(self.batches).batch)
 
 
 class Training:
@@ -130,23 +137,28 @@ class Training:
         self.update_seconds.append(time.perf_counter() - tick)
         ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
         run.progress.rollouts += 1
+        return reset_share(batch)
 
 
-def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, float]:
+def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple[float, float | None]]:
+    """Per layer: env steps per second (median over rounds) and the share of steps with a reset."""
     cfg = ppo_mol.Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
     layers = {"(a) raw mujoco.batch": Raw(n, period, threads), "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
               "(c) CurriculumCollector + actor": Collection(cfg, n), "(d) recipe training iteration": Training(cfg)}
-    times = {name: [] for name in layers}
+    times, resets = {name: [] for name in layers}, {name: [] for name in layers}
     for _ in range(rounds):
         for name, layer in layers.items():
             tick = time.perf_counter()
-            layer.rollout()
+            share = layer.rollout()
             times[name].append(time.perf_counter() - tick)
-    rates = {name: n * STEPS / statistics.median(t) for name, t in times.items()}
+            if share is not None:
+                resets[name].append(share)
+    rates = {name: (n * STEPS / statistics.median(t), statistics.fmean(resets[name]) if resets[name] else None)
+             for name, t in times.items()}
     # what (d) would be if everything but its PPO update cost (a)'s physics: an estimate of how
     # far collection-side work alone could take (d)
     ppo = statistics.median(layers["(d) recipe training iteration"].update_seconds)
-    rates[CEILING] = n * STEPS / (statistics.median(times["(a) raw mujoco.batch"]) + ppo)
+    rates[CEILING] = (n * STEPS / (statistics.median(times["(a) raw mujoco.batch"]) + ppo), None)
     return rates
 
 
@@ -182,6 +194,40 @@ class NullEnv(EnvBase):
         return seed
 
 
+class NullResetEnv(EnvBase):
+    """A do-nothing env with the real env's specs (the quadruped's 13 output keys and the command)
+    whose step and reset hand back fixed outputs: what TorchRL's partial-reset path (``maybe_reset``:
+    the reset keys, ``_update_during_reset``'s ``where``, the done checks) costs by itself."""
+
+    def __init__(self, real):
+        super().__init__(batch_size=real.batch_size)
+        self.observation_spec = real.observation_spec.clone()
+        self.action_spec, self.reward_spec = real.action_spec.clone(), real.reward_spec.clone()
+        self.done_spec = real.full_done_spec.clone()
+        self._out = real.reset().set("reward", real.reward_spec.zero())
+
+    def _reset(self, td=None):
+        return self._out.exclude("reward")  # shares the tensors: the reset path writes into its input, not here
+
+    def _step(self, td):
+        return self._out.clone()
+
+    def _set_seed(self, seed):
+        return seed
+
+
+def partial_reset_ms(env) -> float:
+    """ms a ``maybe_reset`` call of ``env`` takes on a step's output with one env done (net of the
+    copy of that output each call needs, since a reset writes into it)."""
+    from torchrl.envs.utils import step_mdp
+
+    data = env.reset()
+    data["action"] = torch.zeros(env.batch_size[0], 12)
+    after = step_mdp(env.step(data), keep_other=True, exclude_action=False)
+    after["done"][3] = after["terminated"][3] = True
+    return timed(lambda: env.maybe_reset(after.clone())) - timed(after.clone)
+
+
 def isolate() -> str:
     """Components one by one, at the recipe's shapes (50 envs; minibatches of 313 samples)."""
     from tensordict.nn import TensorDictModule
@@ -202,6 +248,10 @@ def isolate() -> str:
                                track_traj_ids=False)
     null_batches = iter(null_collector)
     rows.append(("TorchRL Collector over the do-nothing env, per step", timed(lambda: next(null_batches), 5) / STEPS))
+    real = ppo_mol.make_env(ppo_mol.Config(threads=1), n, seed=0)
+    rows.append(("partial reset, one env of 50 done (maybe_reset): env + VelocityCommand", partial_reset_ms(real)))
+    rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys)",
+                 partial_reset_ms(NullResetEnv(real))))
     with torch.no_grad():
         rows.append(("actor network alone (nn.Module, 50 rows)",
                      timed(lambda: net(obs["observation"], obs["command"]))))
@@ -279,20 +329,23 @@ def main() -> None:
         if not args.no_write:
             write_section("training_throughput_isolated", "Components timed one by one (one thread).\n\n" + text)
         return
-    rows = ["| period (s) | N | layer | env steps/s | vs (a) |", "|---|---|---|---|---|"]
+    rows = ["| period (s) | N | layer | env steps/s | vs (a) | steps with a reset |", "|---|---|---|---|---|---|"]
     for period in args.periods:
         for n in args.sizes:
             result = ladder(n, period, args.rounds, Path(args.out), args.threads)
-            raw = result["(a) raw mujoco.batch"]
-            for name, rate in result.items():
-                rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x |")
+            raw = result["(a) raw mujoco.batch"][0]
+            for name, (rate, share) in result.items():
+                rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x | "
+                            f"{'-' if share is None else f'{share:.2f}'} |")
                 print(rows[-1], flush=True)
     cores = args.threads or os.cpu_count()
     text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
             f"{cores} of the machine's {os.cpu_count()} cores for every layer (MuJoCo's pool and PPO); the recipe's "
             f"defaults but N and the period "
             f"(PPO: {ppo_mol.Config.updates_per_rollout} epochs x {ppo_mol.Config.minibatches} minibatches "
-            f"per rollout, compiled).\n\n" + "\n".join(rows))
+            f"per rollout, compiled); steps with a reset: the share of a rollout's batch steps at which some "
+            f"env's episode ended (each one a TorchRL partial reset; (b)'s random policy and the untrained actor "
+            f"fall often).\n\n" + "\n".join(rows))
     print(text)
     if not args.no_write:  # one section per thread count: the default table stays the all-cores one
         write_section("training_throughput" if args.threads == 0 else f"training_throughput_threads{args.threads}", text)
