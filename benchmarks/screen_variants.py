@@ -19,7 +19,7 @@ import json
 import statistics
 from pathlib import Path
 
-from mol_torchrl.analysis import second_half_mean
+from mol_torchrl.analysis import PREDICTORS, second_half_mean, spearman
 
 try:
     from benchmarks.report import write_section
@@ -79,13 +79,12 @@ def plot(found: dict[str, list], budget: int, path: Path) -> Path:
 
 def predictors(found: dict[str, list], budget: int) -> str:
     """What goes with a low grid distance across every (method, seed): Spearman's rank correlation
-    of the grid distance with each diagnostic of the curriculum's second half."""
-    from scipy.stats import spearmanr
-
+    of the grid distance with each diagnostic of the curriculum's second half (the comparison
+    report's predictors, read at the budget)."""
     runs = [(p["grid_distance"], m) for items in found.values() for _, p, m in items]
     lines = []
-    for key, label in (("grid_coverage", "grid coverage"), ("cxy_q50", "trained |c_xy| median")):
-        rho, p = spearmanr([d for d, _ in runs], [second_half(m, key, budget) for _, m in runs])
+    for key, label in PREDICTORS:
+        rho, p = spearman([d for d, _ in runs], [second_half_mean(m, key, budget) for _, m in runs])
         lines.append(f"{label}: Spearman rho {rho:+.2f} (p = {p:.2g})")
     return (f"Across all {len(runs)} (method, seed) trials, the grid distance against the curriculum's "
             f"second-half diagnostics: " + "; ".join(lines).replace("|", "\\|") + ".")

@@ -2,9 +2,9 @@
 
 For N envs and a control period, in short interleaved rounds (median of ``--rounds`` rollouts of
 400 steps each; a shared machine drifts):
-  (a) raw ``mujoco.batch.Batch`` of the env's own model on all cores, fed random position targets
-      (a fixed table of 64, as the env's random actions below), restarted from the env's reset
-      state every episode: the physics limit;
+  (a) raw ``mujoco.batch.Batch`` of the env's own model on ``--threads`` cores (all by default),
+      fed random position targets (a fixed table of 64, as the env's random actions below),
+      restarted from the env's reset state every episode: the physics limit;
   (b) ``TransformedEnv(QuadrupedEnv, VelocityCommand).rollout`` with a random policy (the same
       table of actions, set by a one-line policy: no spec sampling);
   (c) ``CurriculumCollector`` (TorchRL's ``Collector``) with the recipe's actor, NSGA-II;
@@ -36,7 +36,8 @@ from mujoco.batch import Batch
 from tensordict import TensorDict
 from torchrl.collectors import Collector
 from torchrl.data import Bounded, Composite, Unbounded
-from torchrl.envs import EnvBase
+from torchrl.envs import EnvBase, Transform, TransformedEnv
+from torchrl.envs.utils import step_mdp
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "recipes"))
@@ -86,6 +87,8 @@ class Raw:
 def reset_share(batch: TensorDict) -> float:
     """The share of a rollout's batch steps [N, T] at which some env ended its episode (and so
     TorchRL's partial reset ran): what resets cost a layer is this times a reset's cost."""
+    if batch.ndim != 2:
+        raise ValueError(f"batch_size={tuple(batch.batch_size)}; expected [num_envs, steps].")
     done = batch["next", "done"].reshape(*batch.batch_size)
     return float(done.any(0).float().mean())
 
@@ -98,8 +101,8 @@ class EnvRollout:
         table, step = action_table(n), iter(range(10**9))
         self.policy = lambda td: td.set("action", table[next(step) % 64])
 
-    def rollout(self) -> float:
-        return reset_share(self.env.rollout(STEPS, self.policy, break_when_any_done=False))
+    def rollout(self) -> TensorDict:
+        return self.env.rollout(STEPS, self.policy, break_when_any_done=False)
 
 
 class Collection:
@@ -112,8 +115,8 @@ class Collection:
                                         rollouts_per_generation=cfg.rollouts_per_generation)
         self.batches = iter(collector)
 
-    def rollout(self) -> float:
-        return reset_share(next(self.batches).batch)
+    def rollout(self) -> TensorDict:
+        return next(self.batches).batch
 
 
 class Training:
@@ -126,7 +129,7 @@ class Training:
         self.rollout()  # warm-up: compiles the PPO step for both minibatch shapes
         self.update_seconds.clear()
 
-    def rollout(self) -> None:
+    def rollout(self) -> TensorDict:
         run = self.run
         rollout = next(self.rollouts)
         batch = rollout.batch
@@ -137,7 +140,7 @@ class Training:
         self.update_seconds.append(time.perf_counter() - tick)
         ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
         run.progress.rollouts += 1
-        return reset_share(batch)
+        return batch
 
 
 def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple[float, float | None]]:
@@ -149,10 +152,10 @@ def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> d
     for _ in range(rounds):
         for name, layer in layers.items():
             tick = time.perf_counter()
-            share = layer.rollout()
+            batch = layer.rollout()
             times[name].append(time.perf_counter() - tick)
-            if share is not None:
-                resets[name].append(share)
+            if batch is not None:  # (a) has no tensordict, nor resets
+                resets[name].append(reset_share(batch))
     rates = {name: (n * STEPS / statistics.median(t), statistics.fmean(resets[name]) if resets[name] else None)
              for name, t in times.items()}
     # what (d) would be if everything but its PPO update cost (a)'s physics: an estimate of how
@@ -195,9 +198,11 @@ class NullEnv(EnvBase):
 
 
 class NullResetEnv(EnvBase):
-    """A do-nothing env with the real env's specs (the quadruped's 13 output keys and the command)
-    whose step and reset hand back fixed outputs: what TorchRL's partial-reset path (``maybe_reset``:
-    the reset keys, ``_update_during_reset``'s ``where``, the done checks) costs by itself."""
+    """A do-nothing env with the real stack's specs (its observation keys, the command among them,
+    the done flags and the reward) whose step and reset hand back fixed outputs; wrapped like the real
+    env in a ``TransformedEnv`` (with a do-nothing transform), it times what TorchRL's partial-reset
+    path costs by itself: ``maybe_reset``, the reset keys, the wrapper's reset, the done checks and
+    ``_update_during_reset``'s ``where``."""
 
     def __init__(self, real):
         super().__init__(batch_size=real.batch_size)
@@ -207,7 +212,9 @@ class NullResetEnv(EnvBase):
         self._out = real.reset().set("reward", real.reward_spec.zero())
 
     def _reset(self, td=None):
-        return self._out.exclude("reward")  # shares the tensors: the reset path writes into its input, not here
+        # shares the tensors: a partial reset writes into its input, not into this (a full reset
+        # would hand these tensors out; the benchmark times partial ones only)
+        return self._out.exclude("reward")
 
     def _step(self, td):
         return self._out.clone()
@@ -216,15 +223,12 @@ class NullResetEnv(EnvBase):
         return seed
 
 
-def partial_reset_ms(env) -> float:
+def partial_reset_ms(env, done_env: int = 3) -> float:
     """ms a ``maybe_reset`` call of ``env`` takes on a step's output with one env done (net of the
     copy of that output each call needs, since a reset writes into it)."""
-    from torchrl.envs.utils import step_mdp
-
-    data = env.reset()
-    data["action"] = torch.zeros(env.batch_size[0], 12)
+    data = env.reset().set("action", env.action_spec.zero())
     after = step_mdp(env.step(data), keep_other=True, exclude_action=False)
-    after["done"][3] = after["terminated"][3] = True
+    after["done"][done_env] = after["terminated"][done_env] = True
     return timed(lambda: env.maybe_reset(after.clone())) - timed(after.clone)
 
 
@@ -251,7 +255,7 @@ def isolate() -> str:
     real = ppo_mol.make_env(ppo_mol.Config(threads=1), n, seed=0)
     rows.append(("partial reset, one env of 50 done (maybe_reset): env + VelocityCommand", partial_reset_ms(real)))
     rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys)",
-                 partial_reset_ms(NullResetEnv(real))))
+                 partial_reset_ms(TransformedEnv(NullResetEnv(real), Transform()))))
     with torch.no_grad():
         rows.append(("actor network alone (nn.Module, 50 rows)",
                      timed(lambda: net(obs["observation"], obs["command"]))))
@@ -348,7 +352,8 @@ def main() -> None:
             f"fall often).\n\n" + "\n".join(rows))
     print(text)
     if not args.no_write:  # one section per thread count: the default table stays the all-cores one
-        write_section("training_throughput" if args.threads == 0 else f"training_throughput_threads{args.threads}", text)
+        section = "training_throughput" if args.threads == 0 else f"training_throughput_threads{args.threads}"
+        write_section(section, text)
 
 
 if __name__ == "__main__":

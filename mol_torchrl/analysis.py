@@ -9,6 +9,7 @@ before ``:`` or ``+``) is NSGA-II or MOEA/D, as a baseline when it is ADR or Ran
 
 from __future__ import annotations
 
+import itertools
 import math
 import re
 from collections import defaultdict
@@ -185,28 +186,64 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
 PREDICTORS = (("curriculum/grid_coverage", "grid coverage"), ("curriculum/cxy_q50", "trained |c_xy| median"))
 
 
+def spearman(x, y) -> tuple[float, float]:
+    """Spearman's rho and its two-sided p-value: exact (over every pairing of the ranks) up to 9
+    points, where scipy's t approximation is rough, that approximation above."""
+    rx, ry = stats.rankdata(x), stats.rankdata(y)
+    rho = float(np.corrcoef(rx, ry)[0, 1])
+    if len(rx) > 9:
+        return rho, float(stats.spearmanr(x, y).pvalue)
+    pairings = np.array(list(itertools.permutations(rx)))
+    a, b = pairings - pairings.mean(1, keepdims=True), ry - ry.mean()
+    null = a @ b / (np.linalg.norm(a, axis=1) * np.linalg.norm(b))
+    return rho, float(np.mean(np.abs(null) >= abs(rho) - 1e-12))
+
+
+def _rank_cell(pairs: list[tuple[float, float]]) -> str:
+    """A table cell: rho (p, count) of the finite pairs, n/a under 4 or where either side is constant."""
+    pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
+    if len(pairs) < 4 or min(len({d for d, _ in pairs}), len({x for _, x in pairs})) < 2:
+        return "n/a"
+    rho, p = spearman(*zip(*pairs))
+    return f"{rho:+.2f} (p = {p:.2g}, {len(pairs)})"
+
+
+def _within_methods(pairs_by_method: dict[str, list[tuple[float, float]]]) -> list[tuple[float, float]]:
+    """Each trial's (distance, diagnostic) minus its method's means, for methods of >= 2 trials:
+    what is left of a correlation once the methods' differences are taken out."""
+    out = []
+    for pairs in pairs_by_method.values():
+        pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
+        if len(pairs) >= 2:
+            mean_d, mean_x = np.mean(pairs, axis=0)
+            out += [(d - mean_d, x - mean_x) for d, x in pairs]
+    return out
+
+
 def predictors_table(trials: list[dict]) -> list[str]:
     """What goes with a low grid distance, per scenario and over every trial: Spearman's rank
-    correlation of each trial's final grid distance with its curriculum's second-half diagnostics
-    (every method's trials together; ADR's and Random's count, they log the same diagnostics)."""
+    correlation of each trial's final grid distance with its curriculum's second-half diagnostics,
+    over the trials of every method (ADR's and Random's too: they log the same diagnostics), and for
+    the coverage also within methods (seeds against their method's mean). The p-values treat the
+    trials as independent: the pooled ones mostly rank the methods."""
     rows, measured = [], False
     for scenario in [*sorted({t["scenario"] for t in trials}), "all"]:
-        runs = [t for t in trials if scenario in ("all", t["scenario"])]
-        cells = []
-        for key, _ in PREDICTORS:
-            pairs = [(r["metrics"]["grid_mean_distance"], second_half_mean(r["metrics"], key)) for r in runs]
-            pairs = [(d, x) for d, x in pairs if not math.isnan(x)]
-            if len(pairs) < 4 or len({x for _, x in pairs}) < 2:
-                cells.append("n/a")
-                continue
-            rho, p = stats.spearmanr(*zip(*pairs))
-            cells.append(f"{rho:+.2f} (p = {p:.2g}, {len(pairs)})")
-            measured = True
+        runs = [t for t in trials if scenario == "all" or t["scenario"] == scenario]
+        pairs = {key: [(r["metrics"]["grid_mean_distance"], second_half_mean(r["metrics"], key)) for r in runs]
+                 for key, _ in PREDICTORS}
+        by_method = defaultdict(list)
+        for r, pair in zip(runs, pairs[PREDICTORS[0][0]]):
+            by_method[(r["method"], r["scenario"])].append(pair)
+        cells = [_rank_cell(pairs[PREDICTORS[0][0]]), _rank_cell(_within_methods(by_method)),
+                 *(_rank_cell(pairs[key]) for key, _ in PREDICTORS[1:])]
+        measured |= any(cell != "n/a" for cell in cells)
         rows.append(f"| {scenario} | " + " | ".join(cells) + " |")
     if not measured:
         return []
-    header = " | ".join(f"{label}: rho (p, trials)" for _, label in PREDICTORS).replace("|c_xy|", "\\|c_xy\\|")
-    return [f"| scenario | {header} |", "|---|" + "---|" * len(PREDICTORS), *rows]
+    labels = [f"{PREDICTORS[0][1]}: rho (p, trials)", f"{PREDICTORS[0][1]}, within methods",
+              *(f"{label}: rho (p, trials)" for _, label in PREDICTORS[1:])]
+    header = " | ".join(label.replace("|", "\\|") for label in labels)
+    return [f"| scenario | {header} |", "|---|" + "---|" * len(labels), *rows]
 
 
 def report(trials: list[dict], title: str) -> str:
@@ -247,9 +284,12 @@ def report(trials: list[dict], title: str) -> str:
     table = predictors_table(trials)
     if table:
         lines += ["", "## What goes with a low grid distance", "",
-                  "Spearman's rank correlation, over the trials of every method, of the final grid distance with "
-                  "the curriculum's second-half grid coverage and trained |c_xy| median (negative: more coverage, "
-                  "or faster trained commands, with less grid error; figure `grid_vs_coverage.png`).", "", *table]
+                  "Spearman's rank correlation of the final grid distance with the curriculum's second-half grid "
+                  "coverage and trained |c_xy| median (negative: more coverage, or faster trained commands, with "
+                  "less grid error; figure `grid_vs_coverage.png`): over the trials of every method, which mostly "
+                  "ranks the methods, and for the coverage within methods too (each trial against its method's "
+                  "mean: do a method's seeds that cover more err less?). p-values treat the trials as independent "
+                  "(exact up to 9 trials).", "", *table]
     return "\n".join(lines) + "\n"
 
 
@@ -335,22 +375,28 @@ def _reward_curves(runs: list[dict]):
     return np.arange(1, length + 1) * per_rollout, y.mean(0), y.std(0)
 
 
+def coverage_points(trials: list[dict]) -> dict[tuple[str, str], list[tuple[float, float]]]:
+    """(method, scenario) -> each trial's (second-half grid coverage, final grid distance), finite only."""
+    out = defaultdict(list)
+    for t in trials:
+        x, y = second_half_mean(t["metrics"], PREDICTORS[0][0]), t["metrics"]["grid_mean_distance"]
+        if math.isfinite(x) and math.isfinite(y):
+            out[(t["method"], t["scenario"])].append((x, y))
+    return dict(out)
+
+
 def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[str], path: Path) -> Path | None:
-    """Each trial's final grid distance against its curriculum's second-half grid coverage, a panel
-    per scenario, a colour per method (the predictors table's picture)."""
-    points = {(t["method"], t["scenario"], second_half_mean(t["metrics"], PREDICTORS[0][0]),
-               t["metrics"]["grid_mean_distance"]) for t in trials}
-    points = [p for p in points if not math.isnan(p[2])]
+    """The predictors table's picture: each trial's grid distance against its grid coverage, a
+    panel per scenario, a colour per method."""
+    points = coverage_points(trials)
     if not points:
         return None
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
                              sharex=True, sharey=True)
-    colours = {m: f"C{i % 10}" for i, m in enumerate(methods)}
     for ax, scenario in zip(axes[0], scenarios):
-        for method in methods:
-            xy = [(x, y) for m, sc, x, y in points if (m, sc) == (method, scenario)]
-            if xy:
-                ax.scatter(*zip(*xy), s=18, color=colours[method], label=method)
+        for i, method in enumerate(methods):
+            if (method, scenario) in points:
+                ax.scatter(*zip(*points[(method, scenario)]), s=18, color=f"C{i % 10}", label=method)
         ax.set_title(scenario)
         ax.set_xlabel("grid coverage, 2nd half")
         ax.grid(alpha=0.3)
@@ -361,4 +407,3 @@ def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[st
     fig.savefig(path)
     plt.close(fig)
     return path
-
