@@ -208,24 +208,29 @@ def _rank_cell(pairs: list[tuple[float, float]]) -> str:
     return f"{rho:+.2f} (p = {p:.2g}, {len(pairs)})"
 
 
-def _within_methods(pairs_by_method: dict[str, list[tuple[float, float]]]) -> list[tuple[float, float]]:
-    """Each trial's (distance, diagnostic) minus its method's means, for methods of >= 2 trials:
-    what is left of a correlation once the methods' differences are taken out."""
-    out = []
+def _within_methods_cell(pairs_by_method: dict) -> str:
+    """A table cell: how the seeds of each method rank against each other (Spearman's rho of each
+    method's own (distance, diagnostic) pairs, methods of >= 2 trials): their mean, how many
+    methods are negative and a two-sided sign test over the methods (each method one independent
+    unit, so that two seeds a method cannot pass for twice the evidence)."""
+    rhos = []
     for pairs in pairs_by_method.values():
         pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
-        if len(pairs) >= 2:
-            mean_d, mean_x = np.mean(pairs, axis=0)
-            out += [(d - mean_d, x - mean_x) for d, x in pairs]
-    return out
+        if len(pairs) >= 2 and min(len({d for d, _ in pairs}), len({x for _, x in pairs})) >= 2:
+            rhos.append(spearman(*zip(*pairs))[0])
+    if len(rhos) < 2:
+        return "n/a"
+    negative, signed = sum(r < 0 for r in rhos), sum(r != 0 for r in rhos)
+    p = stats.binomtest(negative, signed).pvalue if signed else 1.0
+    return f"{np.mean(rhos):+.2f} ({negative} of {len(rhos)} negative, p = {p:.2g})"
 
 
 def predictors_table(trials: list[dict]) -> list[str]:
     """What goes with a low grid distance, per scenario and over every trial: Spearman's rank
     correlation of each trial's final grid distance with its curriculum's second-half diagnostics,
-    over the trials of every method (ADR's and Random's too: they log the same diagnostics), and for
-    the coverage also within methods (seeds against their method's mean). The p-values treat the
-    trials as independent: the pooled ones mostly rank the methods."""
+    over the trials of every method (ADR's and Random's too: they log the same diagnostics; p treats
+    the trials as independent, and the pooled rho mostly ranks the methods), and for the coverage
+    also within methods (do a method's seeds that cover more err less?)."""
     rows, measured = [], False
     for scenario in [*sorted({t["scenario"] for t in trials}), "all"]:
         runs = [t for t in trials if scenario == "all" or t["scenario"] == scenario]
@@ -234,13 +239,13 @@ def predictors_table(trials: list[dict]) -> list[str]:
         by_method = defaultdict(list)
         for r, pair in zip(runs, pairs[PREDICTORS[0][0]]):
             by_method[(r["method"], r["scenario"])].append(pair)
-        cells = [_rank_cell(pairs[PREDICTORS[0][0]]), _rank_cell(_within_methods(by_method)),
+        cells = [_rank_cell(pairs[PREDICTORS[0][0]]), _within_methods_cell(by_method),
                  *(_rank_cell(pairs[key]) for key, _ in PREDICTORS[1:])]
         measured |= any(cell != "n/a" for cell in cells)
         rows.append(f"| {scenario} | " + " | ".join(cells) + " |")
     if not measured:
         return []
-    labels = [f"{PREDICTORS[0][1]}: rho (p, trials)", f"{PREDICTORS[0][1]}, within methods",
+    labels = [f"{PREDICTORS[0][1]}: rho (p, trials)", f"{PREDICTORS[0][1]} within methods: mean rho (negative, p)",
               *(f"{label}: rho (p, trials)" for _, label in PREDICTORS[1:])]
     header = " | ".join(label.replace("|", "\\|") for label in labels)
     return [f"| scenario | {header} |", "|---|" + "---|" * len(labels), *rows]
@@ -286,10 +291,10 @@ def report(trials: list[dict], title: str) -> str:
         lines += ["", "## What goes with a low grid distance", "",
                   "Spearman's rank correlation of the final grid distance with the curriculum's second-half grid "
                   "coverage and trained |c_xy| median (negative: more coverage, or faster trained commands, with "
-                  "less grid error; figure `grid_vs_coverage.png`): over the trials of every method, which mostly "
-                  "ranks the methods, and for the coverage within methods too (each trial against its method's "
-                  "mean: do a method's seeds that cover more err less?). p-values treat the trials as independent "
-                  "(exact up to 9 trials).", "", *table]
+                  "less grid error; figure `grid_vs_coverage.png`): over the trials of every method (mostly a "
+                  "ranking of the methods; p treats the trials as independent, exact up to 9 trials), and for the "
+                  "coverage within methods too: each method's seeds ranked against each other, the mean of those "
+                  "rhos, how many methods are negative and a sign test over the methods.", "", *table]
     return "\n".join(lines) + "\n"
 
 

@@ -151,22 +151,22 @@ def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_pat
         t["metrics"]["simulations"] = 100
         return t
 
-    # limited, pooled: the method that covers more errs less (coverage ranks 3 4 1 2 against the
-    # distance's 1 2 3 4: rho = 1 - 6 * 16 / 60 = -0.6; 10 of the 24 pairings are as extreme);
-    # within each method the seed that covers more errs more (rho +0.89 on the tied distance ranks)
+    # limited, pooled: the method that covers more errs less (coverage ranks 3 4 2 1 against the
+    # distance's 1 2 3 4: rho = 1 - 6 * 18 / 60 = -0.8; 8 of the 24 pairings are as extreme);
+    # within methods Random's seed that covers more errs more (+1), NSGA-II's less (-1)
     limited = [trial("random", "limited", 0, 0.6, 0.30, 0.3), trial("random", "limited", 1, 0.7, 0.32, 0.1),
-               trial("nsga2", "limited", 0, 0.9, 0.10, 0.4), trial("nsga2", "limited", 1, 1.0, 0.13, 0.2)]
+               trial("nsga2", "limited", 0, 0.9, 0.13, 0.4), trial("nsga2", "limited", 1, 1.0, 0.10, 0.2)]
     back = [trial("random", "back", 0, 0.8, 0.9, 0.5)]  # one trial: nothing to rank
     lines = predictors_table(limited + back)
-    assert lines[0] == ("| scenario | grid coverage: rho (p, trials) | grid coverage, within methods | "
-                        "trained \\|c_xy\\| median: rho (p, trials) |")
+    assert lines[0] == ("| scenario | grid coverage: rho (p, trials) | grid coverage within methods: mean rho "
+                        "(negative, p) | trained \\|c_xy\\| median: rho (p, trials) |")
     rows = {line.split(" | ")[0].strip("| "): line for line in lines[2:]}
     assert set(rows) == {"back", "limited", "all"}
-    assert rows["limited"].startswith("| limited | -0.60 (p = 0.42, 4) | +0.89 (p = ")
-    assert rows["limited"].endswith(", 4) | +0.00 (p = 1, 4) |")
+    assert rows["limited"] == "| limited | -0.80 (p = 0.33, 4) | +0.00 (1 of 2 negative, p = 1) | +0.00 (p = 1, 4) |"
     assert rows["back"] == "| back | n/a | n/a | n/a |"
-    # all: back's trial joins the pooled columns (rho -0.5 and +0.1 by hand), not the within-method one
-    assert rows["all"].startswith("| all | -0.50 (p = ") and ", 5) | +0.89 (p = " in rows["all"]
+    # all: back's trial joins the pooled columns (rho -0.6 and +0.1 by hand), not the within-method
+    # one (a method and scenario of one trial has no seeds to rank)
+    assert rows["all"].startswith("| all | -0.60 (p = ") and "| +0.00 (1 of 2 negative, p = 1) |" in rows["all"]
     assert rows["all"].endswith("| +0.10 (p = 0.95, 5) |")
     assert spearman([1, 2, 3, 4], [0.4, 0.3, 0.2, 0.1]) == (pytest.approx(-1.0), pytest.approx(1 / 12))  # 2 of 24
     assert predictors_table([fake("random", "limited", s, 0.5) for s in range(4)]) == []  # no diagnostics logged
@@ -176,7 +176,7 @@ def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_pat
     assert "## What goes with a low grid distance" in report(limited + back, "Test")
     points = coverage_points(limited + back)
     assert points == {("random", "limited"): [(0.30, 0.6), (0.32, 0.7)],
-                      ("nsga2", "limited"): [(0.10, 0.9), (0.13, 1.0)], ("random", "back"): [(0.9, 0.8)]}
+                      ("nsga2", "limited"): [(0.13, 0.9), (0.10, 1.0)], ("random", "back"): [(0.9, 0.8)]}
     scatter = tmp_path / "grid_vs_coverage.png"
     assert scatter in figures(limited + back, tmp_path) and scatter.stat().st_size > 10_000
 
