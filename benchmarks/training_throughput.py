@@ -254,7 +254,7 @@ def isolate() -> str:
     rows.append(("TorchRL Collector over the do-nothing env, per step", timed(lambda: next(null_batches), 5) / STEPS))
     real = ppo_mol.make_env(ppo_mol.Config(threads=1), n, seed=0)
     rows.append(("partial reset, one env of 50 done (maybe_reset): env + VelocityCommand", partial_reset_ms(real)))
-    rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys)",
+    rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys, in a TransformedEnv)",
                  partial_reset_ms(TransformedEnv(NullResetEnv(real), Transform()))))
     with torch.no_grad():
         rows.append(("actor network alone (nn.Module, 50 rows)",
