@@ -142,12 +142,13 @@ def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
             "fast_commands": int(fast.sum())}
 
 
-def _logs_no_age(method: str, runs: list[dict]) -> bool:
-    """MOEA/D keeps solutions across generations, but trials run before its age was measured
-    (diagnostics.py, 2026-12-14) logged 0 for it: not a measurement."""
-    curves = [r["metrics"].get("curriculum_curve") or [] for r in runs]
-    ages = [row.get("curriculum/survivor_age_max", 0.0) for curve in curves for row in curve]
-    return algorithm(method) == "moead" and not any(ages)
+def _logs_no_age(run: dict) -> bool:
+    """A trial whose survivors' age is 0 at every generation did not measure it: code before
+    2026-12-14 (diagnostics.py) logged 0 for populations without an ``age`` key (MOEA/D's kept
+    solutions, Random's and ADR's archive selections), where any population that keeps a command
+    for a generation has a positive age."""
+    curve = run["metrics"].get("curriculum_curve") or []
+    return not any(row.get("curriculum/survivor_age_max", 0.0) for row in curve)
 
 
 def diagnostics_table(trials: list[dict]) -> list[str]:
@@ -169,8 +170,8 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
         rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _, _ in DIAGNOSTICS}}
                 for r in runs]
-        if _logs_no_age(method, runs):
-            for row in rows:
+        for run, row in zip(runs, rows):
+            if _logs_no_age(run):
                 row["curriculum/survivor_age_mean"] = math.nan
         cells = []
         for key, _, digits in columns:
@@ -283,9 +284,9 @@ def report(trials: list[dict], title: str) -> str:
                   "pairs, with every yaw rate; a full-speed single-axis command has |c_xy| = 1 and counts as "
                   "slow) and at the others; the curriculum's diagnostics averaged over each trial's second half "
                   "of generations (grid coverage: the share of the 125 grid commands with a trained command "
-                  "within 0.25 in every axis; survivors' age: generations since a surviving command was "
-                  "simulated, n/a for MOEA/D trials that did not log it). Mean +- std over seeds (a count in "
-                  "brackets where fewer seeds logged it).", "", *table]
+                  "within 0.25 in every axis; survivors' age: generations since a command of the population was "
+                  "simulated, for Random and ADR their archive's selection, n/a for trials that did not log it). "
+                  "Mean +- std over seeds (a count in brackets where fewer seeds logged it).", "", *table]
     table = predictors_table(trials)
     if table:
         lines += ["", "## What goes with a low grid distance", "",

@@ -124,7 +124,12 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     moead = fake("moead", "limited", 0, 0.8)  # MOEA/D, from code that logged no age: n/a, not 0
     moead["metrics"].update(metrics, curriculum_curve=[{"curriculum/survivor_age_mean": 0.0,
                                                         "curriculum/survivor_age_max": 0.0}] * 4)
-    text = report([*trials, moead], "Test")
+    # Random's archive: measured in one trial (ages of its selection), logged as 0 (not measured) in another
+    measured, unmeasured = fake("random", "back", 0, 0.7), fake("random", "back", 1, 0.8)
+    for trial, ages in ((measured, (0.0, 5.0, 3.0, 3.0)), (unmeasured, (0.0,) * 4)):
+        trial["metrics"].update(metrics, curriculum_curve=[{"curriculum/survivor_age_mean": a,
+                                                            "curriculum/survivor_age_max": a} for a in ages])
+    text = report([*trials, moead, measured, unmeasured], "Test")
     assert "## Where the grid error is" in text and "grid distance, \\|c_xy\\| > 1 (60)" in text
     lines = text.splitlines()
     header = next(line for line in lines if line.startswith("| method |") and "falls at" in line)
@@ -137,6 +142,8 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     assert cells["trained \\|c_xy\\| median"] == "n/a"  # not logged by these trials
     moead_row = next(line for line in table if line.startswith("| moead | limited | 1 | "))
     assert moead_row.rstrip(" |").endswith("n/a")  # its survivors' age
+    back_row = next(line for line in table if line.startswith("| random | back | 2 | "))
+    assert back_row.rstrip(" |").endswith("3.0 +- 0.0 (1)")  # the measured trial's second half only
 
 
 def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):
