@@ -200,10 +200,16 @@ def spearman(x, y) -> tuple[float, float]:
     return rho, float(np.mean(np.abs(null) >= abs(rho) - 1e-12))
 
 
-def _rank_cell(pairs: list[tuple[float, float]]) -> str:
-    """A table cell: rho (p, count) of the finite pairs, n/a under 4 or where either side is constant."""
+def _rankable(pairs: list[tuple[float, float]]) -> list[tuple[float, float]]:
+    """The finite pairs, or none where either side is constant among them (nothing to rank)."""
     pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
-    if len(pairs) < 4 or min(len({d for d, _ in pairs}), len({x for _, x in pairs})) < 2:
+    return pairs if min(len({d for d, _ in pairs}), len({x for _, x in pairs})) >= 2 else []
+
+
+def _rank_cell(pairs: list[tuple[float, float]]) -> str:
+    """A table cell: rho (p, count) of the rankable pairs, n/a under 4."""
+    pairs = _rankable(pairs)
+    if len(pairs) < 4:
         return "n/a"
     rho, p = spearman(*zip(*pairs))
     return f"{rho:+.2f} (p = {p:.2g}, {len(pairs)})"
@@ -215,9 +221,8 @@ def _within_methods_cell(pairs_by_method: dict) -> str:
     methods are negative and a two-sided sign test over the methods (each method one independent
     unit, so that two seeds a method cannot pass for twice the evidence)."""
     rhos = []
-    for pairs in pairs_by_method.values():
-        pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
-        if len(pairs) >= 2 and min(len({d for d, _ in pairs}), len({x for _, x in pairs})) >= 2:
+    for pairs in map(_rankable, pairs_by_method.values()):
+        if pairs:  # two or more, both sides varying
             rhos.append(spearman(*zip(*pairs))[0])
     if len(rhos) < 2:
         return "n/a"

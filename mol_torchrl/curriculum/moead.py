@@ -26,10 +26,9 @@ from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
     PAPER_MUTATION,
     PAPER_STRENGTH,
+    RandomImmigrants,
     Schedule,
     make_offspring,
-    mark_immigrants,
-    with_immigrants,
 )
 from mol_torchrl.task.command_space import CommandSpace
 
@@ -77,7 +76,7 @@ def tchebycheff(objectives: torch.Tensor, weights: torch.Tensor, ideal: torch.Te
     return (weights * (ideal - objectives).abs()).amax(-1)
 
 
-class MOEADCurriculum(Curriculum):
+class MOEADCurriculum(RandomImmigrants, Curriculum):
     """MOEA/D with Tchebycheff decomposition; the population size is the number of weights.
 
     Args:
@@ -119,10 +118,7 @@ class MOEADCurriculum(Curriculum):
         weights = das_dennis(self.partitions, num_objectives)
         super().__init__(space, weights.shape[0], num_objectives=num_objectives, seed=seed, device=device,
                          fitness=fitness)
-        if not 0.0 <= immigrants <= 1.0:
-            raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
-        self.immigrants = immigrants
-        self._immigrant: torch.Tensor | None = None  # _ask's immigrant rows, for _annotate
+        self._set_immigrants(immigrants)
         if not 1 <= neighbors:
             raise ValueError(f"neighbors={neighbors}: expected at least 1.")
         self.weights = weights.float().to(self.device)
@@ -150,13 +146,7 @@ class MOEADCurriculum(Curriculum):
             crossover=self.crossover(g), mutation=self.mutation(g), strength=self.strength(g),
         )
         children = children[:n]  # the first child of each subproblem's pair
-        children, self._immigrant = with_immigrants(children, self.immigrants, self.space, self.generator,
-                                                    anywhere=True)  # not always the same subproblems'
-        return children
-
-    def _annotate(self, asked: TensorDict) -> None:
-        if self.immigrants > 0:  # for the viewer and immigrants.png
-            mark_immigrants(asked, self._immigrant)
+        return self._with_immigrants(children, anywhere=True)  # not always the same subproblems'
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

@@ -25,17 +25,16 @@ from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
     PAPER_MUTATION,
     PAPER_STRENGTH,
+    RandomImmigrants,
     Schedule,
     binary_tournament,
     make_offspring,
-    mark_immigrants,
-    with_immigrants,
 )
 from mol_torchrl.curriculum.pareto import rank_and_crowding
 from mol_torchrl.task.command_space import CommandSpace
 
 
-class NSGA2Curriculum(Curriculum):
+class NSGA2Curriculum(RandomImmigrants, Curriculum):
     """NSGA-II with the paper's operators and schedules.
 
     Args:
@@ -76,10 +75,7 @@ class NSGA2Curriculum(Curriculum):
     ):
         super().__init__(space, population_size, num_objectives=num_objectives, seed=seed, device=device,
                          fitness=fitness)
-        if not 0.0 <= immigrants <= 1.0:
-            raise ValueError(f"immigrants={immigrants}: expected a share in [0, 1].")
-        self.immigrants = immigrants
-        self._immigrant: torch.Tensor | None = None  # _ask's immigrant rows, for _annotate
+        self._set_immigrants(immigrants)
         self.spread = spread  # survival by the Omni-optimizer's crowding, over commands too
         self.crossover, self.mutation, self.strength = crossover, mutation, strength
         self.backend = backend
@@ -102,12 +98,7 @@ class NSGA2Curriculum(Curriculum):
             mutation=self.mutation(g),
             strength=self.strength(g),
         )
-        children, self._immigrant = with_immigrants(children[:n], self.immigrants, self.space, self.generator)
-        return children
-
-    def _annotate(self, asked: TensorDict) -> None:
-        if self.immigrants > 0:  # for the viewer and immigrants.png
-            mark_immigrants(asked, self._immigrant)
+        return self._with_immigrants(children[:n])
 
     def _tell(self, told: TensorDict) -> None:
         offspring = told.select("command", "objectives", "generation")

@@ -134,9 +134,26 @@ def with_immigrants(children: torch.Tensor, share: float, space: CommandSpace, g
     return children, immigrant
 
 
-def mark_immigrants(asked: TensorDict, immigrant: torch.Tensor | None) -> None:
-    """Set ``asked["immigrant"]`` [n]: :func:`with_immigrants`' mask, or none marked (``None``: a
-    first generation, uniform draws all, none of them an immigrant)."""
-    if immigrant is None:
-        immigrant = torch.zeros(asked.shape[0], dtype=torch.bool)
-    asked["immigrant"] = immigrant.to(asked.device)
+class RandomImmigrants:
+    """Mixin for a curriculum with a random-immigrants share (``immigrants``, a named variant):
+    :meth:`_with_immigrants` replaces that share of a generation's children by uniform draws, and
+    the asked population marks them (``"immigrant"`` [n], for the viewer and ``immigrants.png``;
+    none marked in a first generation, uniform draws all)."""
+
+    immigrants: float = 0.0
+    _immigrant: torch.Tensor | None = None  # the last _with_immigrants' mask
+
+    def _set_immigrants(self, share: float) -> None:
+        if not 0.0 <= share <= 1.0:
+            raise ValueError(f"immigrants={share}: expected a share in [0, 1].")
+        self.immigrants = share
+
+    def _with_immigrants(self, children: torch.Tensor, *, anywhere: bool = False) -> torch.Tensor:
+        children, self._immigrant = with_immigrants(children, self.immigrants, self.space, self.generator,
+                                                    anywhere=anywhere)
+        return children
+
+    def _annotate(self, asked: TensorDict) -> None:
+        if self.immigrants > 0:
+            none = torch.zeros(asked.shape[0], dtype=torch.bool)  # a first generation's uniform draws
+            asked["immigrant"] = (self._immigrant if self._immigrant is not None else none).to(asked.device)
