@@ -142,6 +142,12 @@ def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
             "fast_commands": int(fast.sum())}
 
 
+def _per_command(metrics: dict) -> bool:
+    """Whether a trial logged its distance and fall at each of the 125 grid commands."""
+    size = len(command_grid())
+    return all(len(metrics.get(key, ())) == size for key in ("grid_distance_per_command", "grid_fell_per_command"))
+
+
 def _logs_no_age(run: dict) -> bool:
     """A trial whose survivors' age is 0 at every generation did not measure it: code before
     2026-12-14 (diagnostics.py) logged 0 for populations without an ``age`` key (MOEA/D's kept
@@ -156,8 +162,7 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     trained on (second-half means of the diagnostics), each a mean +- std over the seeds that
     logged it (n/a where none did)."""
     size = len(command_grid())
-    usable = [t for t in trials if len(t["metrics"].get("grid_distance_per_command", ())) == size
-              and len(t["metrics"].get("grid_fell_per_command", ())) == size]
+    usable = [t for t in trials if _per_command(t["metrics"])]
     if not usable:
         return []
     fast = fast_and_slow(usable[0]["metrics"])["fast_commands"]
@@ -181,6 +186,26 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
             cells.append("n/a" if not len(v) else f"{v.mean():.{digits}f} +- {std:.{digits}f}"
                          + (f" ({len(v)})" if len(v) < len(rows) else ""))
         lines.append(f"| {method} | {scenario} | {len(runs)} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def trials_table(trials: list[dict]) -> list[str]:
+    """One row a trial, by scenario, method and seed: the final grid distance and falls, the grid
+    distance at the fast commands, the population distance and what the curriculum trained on (the
+    second-half trained |c_xy| median and grid coverage): the seeds behind each mean, so that a
+    reading can name them without copying numbers by hand."""
+    if not trials:
+        return []
+    lines = ["| scenario | method | seed | grid distance | grid falls | grid distance, \\|c_xy\\| > 1 "
+             "| population distance | trained \\|c_xy\\| median | grid coverage |", "|---" * 9 + "|"]
+    for t in sorted(trials, key=lambda t: (t["scenario"], t["method"], t["seed"])):
+        m = t["metrics"]
+        fast = fast_and_slow(m)["fast_distance"] if _per_command(m) else math.nan
+        cells = [m.get("grid_mean_distance", math.nan), m.get("grid_falls", math.nan), fast,
+                 m.get("population_mean_distance", math.nan), second_half_mean(m, "curriculum/cxy_q50"),
+                 second_half_mean(m, "curriculum/grid_coverage")]
+        text = ["n/a" if not math.isfinite(v) else f"{v:.{digits}f}" for v, digits in zip(cells, (3, 0, 2, 3, 2, 3))]
+        lines.append(f"| {t['scenario']} | {t['method']} | {t['seed']} | " + " | ".join(text) + " |")
     return lines
 
 
@@ -301,6 +326,11 @@ def report(trials: list[dict], title: str) -> str:
                   "ranking of the methods; p treats the trials as independent, exact up to 9 trials), and for the "
                   "coverage within methods too: each method's seeds ranked against each other, the mean of those "
                   "rhos, how many methods are negative and a sign test over the methods.", "", *table]
+    table = trials_table(trials)
+    if table:
+        lines += ["", "## Per trial", "", "<details><summary>Every finished trial (grid and population distance at the "
+                  "end; trained |c_xy| median and grid coverage over the second half of its generations)</summary>",
+                  "", *table, "", "</details>"]
     return "\n".join(lines) + "\n"
 
 

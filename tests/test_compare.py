@@ -146,6 +146,29 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     assert back_row.rstrip(" |").endswith("3.0 +- 0.0 (1)")  # the measured trial's second half only
 
 
+def test_the_report_lists_every_trial_with_its_seed():
+    """The per-trial table: one row a trial in (scenario, method, seed) order, its own numbers, n/a
+    where a trial logged no per-command grid or no diagnostics."""
+    from mol_torchrl.metrics import command_grid
+
+    speed = command_grid()[:, :2].norm(dim=1)
+    logged = fake("random", "limited", 1, 0.6)
+    logged["metrics"].update(grid_falls=7, grid_distance_per_command=speed.tolist(),
+                             grid_fell_per_command=[False] * 125,
+                             curriculum_curve=[{"curriculum/cxy_q50": q, "curriculum/grid_coverage": 0.3}
+                                               for q in (0.1, 0.1, 0.8, 0.6)])
+    bare = fake("nsga2", "limited", 0, 0.9)  # no per-command grid, no curriculum curve
+    lines = report([logged, bare, fake("adr", "back", 2, 1.1)], "Test").splitlines()
+    start = lines.index("## Per trial")
+    rows = [line for line in lines[start:] if line.startswith("| ") and not line.startswith("| scenario")]
+    assert [row.split(" | ")[:3] for row in rows] == [["| back", "adr", "2"], ["| limited", "nsga2", "0"],
+                                                        ["| limited", "random", "1"]]
+    fast = float(speed[speed > 1].mean())
+    assert rows[2] == f"| limited | random | 1 | 0.600 | 7 | {fast:.2f} | 0.300 | 0.70 | 0.300 |"
+    assert rows[1] == "| limited | nsga2 | 0 | 0.900 | n/a | n/a | 0.450 | n/a | n/a |"
+    assert "</details>" in lines[start:]
+
+
 def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):
     """Spearman's rho of the final grid distance with the second-half coverage (pooled, and within
     methods) and median |c_xy|, per scenario and over all trials, with exact small-sample p-values;
