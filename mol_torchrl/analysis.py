@@ -306,7 +306,7 @@ def report(trials: list[dict], title: str) -> str:
             base = f"{r['baseline']} (best)" if r["best"] else r["baseline"]
             lines.append(f"| {r['scenario']} | {r['mol']} | {base} | {r['n'][0]} vs {r['n'][1]} | "
                          f"{r['mol_mean']:.3f} | {r['baseline_mean']:.3f} | {r['reduction']:+.0%} | "
-                         f"{r['t']:.2f} | {r['p']:.3g} |")
+                         + (f"{r['t']:.2f} | {r['p']:.3g} |" if math.isfinite(r["p"]) else "n/a | n/a |"))
     table = diagnostics_table(trials)
     if table:
         lines += ["", "## Where the grid error is, and what each curriculum trained on", "",

@@ -90,6 +90,14 @@ def test_welch_t_tests_and_error_reduction_by_hand():
     assert "| limited | nsga2 | random (best) |" in text
 
 
+def test_a_test_of_one_seed_against_one_reads_n_a_not_nan():
+    """Welch's test needs two runs a side: with one the report says n/a, and keeps the means."""
+    text = report([fake("nsga2", "nominal", 0, 0.223), fake("random", "nominal", 0, 0.155)], "Test")
+    row = next(line for line in text.splitlines() if line.startswith("| nominal | nsga2 | random | 1 vs 1 |"))
+    assert row == "| nominal | nsga2 | random | 1 vs 1 | 0.223 | 0.155 | -44% | n/a | n/a |"
+    assert "nan" not in text
+
+
 def test_variant_labels_reach_the_statistics():
     """A MOL variant (nsga2:P-08-S-10, nsga2+magnitude) is tested against the baselines like its algorithm."""
     trials = [fake(m, "back", i, d + 0.01 * i) for m, d in (("nsga2:P-08-S-10", 0.4), ("nsga2+magnitude", 0.3),
