@@ -342,8 +342,9 @@ def methods_in(trials: list[dict]) -> list[str]:
 
 
 def figures(trials: list[dict], out: Path) -> list[Path]:
-    """Distance, density and falls bars per scenario; grid distance against simulations (the
-    evaluations during training) and reward curves, mean +- std over seeds."""
+    """Distance, density and falls bars per scenario; grid distance against coverage and against
+    the command's speed; grid distance against simulations (the evaluations during training) and
+    reward curves, mean +- std over seeds."""
     out.mkdir(parents=True, exist_ok=True)
     s, groups = summary(trials), group(trials)
     methods = methods_in(trials)
@@ -367,9 +368,10 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         fig.savefig(path)
         plt.close(fig)
         paths.append(path)
-    path = _coverage_scatter(trials, methods, scenarios, out / "grid_vs_coverage.png")
-    if path is not None:
-        paths.append(path)
+    for path in (_coverage_scatter(trials, methods, scenarios, out / "grid_vs_coverage.png"),
+                 _speed_profiles(trials, methods, scenarios, out / "grid_by_speed.png")):
+        if path is not None:
+            paths.append(path)
     for name, ylabel in (("eval_curves", "grid mean distance"), ("reward_curves", "mean reward per step")):
         fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False)
         drew = False
@@ -448,3 +450,50 @@ def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[st
     fig.savefig(path)
     plt.close(fig)
     return path
+
+
+def speed_profile(runs: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Where on the grid a method errs: the 125 grid commands grouped by their planar speed
+    ``|c_xy|`` (6 values on the 5x5x5 grid), each group's mean grid distance, mean and std over the
+    runs; None unless every run logged its per-command distances."""
+    if not runs or not all(_per_command(r["metrics"]) for r in runs):
+        return None
+    speed = np.linalg.norm(command_grid().numpy()[:, :2], axis=1).round(6)
+    levels = np.unique(speed)
+    per_run = np.array([[np.mean(np.asarray(r["metrics"]["grid_distance_per_command"])[speed == v]) for v in levels]
+                        for r in runs])
+    return levels, per_run.mean(0), per_run.std(0)
+
+
+def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str], path: Path) -> Path | None:
+    """The diagnostics table's split, in full: grid distance against the command's |c_xy|, a panel
+    per scenario, a line per method, and standing still's distance (the commands' mean |c|)."""
+    groups = group(trials)
+    grid = command_grid().numpy()
+    speed = np.linalg.norm(grid[:, :2], axis=1).round(6)
+    levels = np.unique(speed)
+    still = [np.linalg.norm(grid[speed == v], axis=1).mean() for v in levels]
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
+                             sharey=True)
+    drew = False
+    for ax, scenario in zip(axes[0], scenarios):
+        for i, method in enumerate(methods):
+            profile = speed_profile(groups.get((method, scenario), []))
+            if profile is None:
+                continue
+            x, mean, std = profile
+            ax.plot(x, mean, "o-", ms=3, lw=1.2, color=f"C{i % 10}",
+                    label=f"{method} ({len(groups[(method, scenario)])})")
+            ax.fill_between(x, mean - std, mean + std, color=f"C{i % 10}", alpha=0.12)
+            drew = True
+        ax.plot(levels, still, "k--", lw=0.8, label="standing still")
+        ax.set_title(scenario)
+        ax.set_xlabel("|c_xy| of the grid command")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("grid distance")
+    fig.tight_layout()
+    if drew:
+        fig.savefig(path)
+    plt.close(fig)
+    return path if drew else None

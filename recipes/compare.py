@@ -174,7 +174,7 @@ def write_report_section(section: str, out: Path, text: str, argv: list[str]) ->
     benchmarks = ROOT / "benchmarks"
     pictures = ""
     if out.is_relative_to(benchmarks):
-        for name in ("eval_curves", "grid_mean_distance", "grid_falls", "grid_vs_coverage"):
+        for name in ("eval_curves", "grid_mean_distance", "grid_falls", "grid_vs_coverage", "grid_by_speed"):
             if (out / "figures" / f"{name}.png").exists():
                 pictures += f"\n\n![{name}]({out.relative_to(benchmarks)}/figures/{name}.png)"
     title, rest = text.split("\n", 1)

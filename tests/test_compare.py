@@ -177,6 +177,28 @@ def test_the_report_lists_every_trial_with_its_seed():
     assert "</details>" in lines[start:]
 
 
+def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
+    """speed_profile: the 125 commands fall in 6 |c_xy| groups; per group, the mean over the group's
+    commands, then mean and std over runs; the figure draws a panel per scenario."""
+    from mol_torchrl.analysis import figures, speed_profile
+    from mol_torchrl.metrics import command_grid
+
+    speed = command_grid()[:, :2].norm(dim=1)
+    runs = []
+    for seed, shift in enumerate((0.0, 0.2)):
+        run = fake("random", "limited", seed, 0.7)
+        run["metrics"].update(grid_distance_per_command=(speed + shift).tolist(), grid_fell_per_command=[0] * 125)
+        runs.append(run)
+    levels, mean, std = speed_profile(runs)
+    assert levels == pytest.approx([0.0, 0.5, 2**-0.5, 1.0, 1.25**0.5, 2**0.5])
+    assert mean == pytest.approx(levels + 0.1) and std == pytest.approx(np.full(6, 0.1))
+    assert speed_profile([*runs, fake("nsga2", "limited", 0, 0.9)]) is None  # one run without per-command results
+    path, adr = tmp_path / "grid_by_speed.png", fake("adr", "back", 0, 1.1)
+    for run in (*runs, adr):
+        run["metrics"]["simulations"] = 200  # the reward curves' x axis
+    assert path in figures([*runs, adr], tmp_path) and path.stat().st_size > 10_000
+
+
 def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):
     """Spearman's rho of the final grid distance with the second-half coverage (pooled, and within
     methods) and median |c_xy|, per scenario and over all trials, with exact small-sample p-values;
