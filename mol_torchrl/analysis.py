@@ -127,22 +127,33 @@ def second_half_mean(metrics: dict, key: str, budget: int | None = None) -> floa
     return float(np.mean(half)) if half else math.nan
 
 
+def planar_speed() -> np.ndarray:
+    """|c_xy| of each of the paper's 125 grid commands, in ``command_grid()``'s order (rounded, so
+    that equal speeds compare equal: 6 values on the 5x5x5 grid)."""
+    return np.linalg.norm(command_grid().numpy()[:, :2], axis=1).round(6)
+
+
+def _escape(text: str) -> str:
+    """A label as a markdown table cell: its | escaped."""
+    return text.replace("|", "\\|")
+
+
 def fast_and_slow(metrics: dict, speed: float = 1.0) -> dict[str, float]:
     """The grid distance and falls of a trial split at ``|c_xy| = speed`` over the paper's 125-grid
     (``grid_distance_per_command`` is in ``command_grid()``'s order): where the error is."""
-    grid = command_grid().numpy()
     distance = np.asarray(metrics["grid_distance_per_command"], dtype=float)
     fell = np.asarray(metrics["grid_fell_per_command"], dtype=float)
-    if distance.shape != (len(grid),):
+    planar = planar_speed()
+    if distance.shape != planar.shape:
         raise ValueError(f"grid_distance_per_command has {distance.size} values; "
-                         f"expected {len(grid)} (the 5x5x5 grid).")
-    fast = np.linalg.norm(grid[:, :2], axis=1) > speed
+                         f"expected {planar.size} (the 5x5x5 grid).")
+    fast = planar > speed
     return {"fast_distance": float(distance[fast].mean()), "fast_falls": float(fell[fast].sum()),
             "slow_distance": float(distance[~fast].mean()), "slow_falls": float(fell[~fast].sum()),
             "fast_commands": int(fast.sum())}
 
 
-def _per_command(metrics: dict) -> bool:
+def _logs_per_command(metrics: dict) -> bool:
     """Whether a trial logged its distance and fall at each of the 125 grid commands."""
     size = len(command_grid())
     return all(len(metrics.get(key, ())) == size for key in ("grid_distance_per_command", "grid_fell_per_command"))
@@ -162,15 +173,14 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     trained on (second-half means of the diagnostics), each a mean +- std over the seeds that
     logged it (n/a where none did)."""
     size = len(command_grid())
-    usable = [t for t in trials if _per_command(t["metrics"])]
+    usable = [t for t in trials if _logs_per_command(t["metrics"])]
     if not usable:
         return []
     fast = fast_and_slow(usable[0]["metrics"])["fast_commands"]
     columns = [("fast_distance", f"grid distance, |c_xy| > 1 ({fast})", 2), ("fast_falls", "falls at |c_xy| > 1", 1),
                ("slow_distance", f"grid distance, |c_xy| <= 1 ({size - fast})", 2),
                ("slow_falls", "falls at |c_xy| <= 1", 1), *DIAGNOSTICS]
-    escape = lambda text: text.replace("|", "\\|")  # noqa: E731 (a | inside a markdown table cell)
-    lines = ["| method | scenario | n | " + " | ".join(escape(label) for _, label, _ in columns) + " |",
+    lines = ["| method | scenario | n | " + " | ".join(_escape(label) for _, label, _ in columns) + " |",
              "|---|---|---|" + "---|" * len(columns)]
     for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
         rows = [{**fast_and_slow(r["metrics"]), **{k: second_half_mean(r["metrics"], k) for k, _, _ in DIAGNOSTICS}}
@@ -191,20 +201,22 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
 
 def trials_table(trials: list[dict]) -> list[str]:
     """One row a trial, by scenario, method and seed: the final grid distance and falls, the grid
-    distance at the fast commands, the population distance and what the curriculum trained on (the
-    second-half trained |c_xy| median and grid coverage): the seeds behind each mean, so that a
-    reading can name them without copying numbers by hand."""
+    distance at the fast commands, the population distance and what the curriculum trained on
+    (second-half means of two diagnostics): the seeds behind each mean."""
     if not trials:
         return []
-    lines = ["| scenario | method | seed | grid distance | grid falls | grid distance, \\|c_xy\\| > 1 "
-             "| population distance | trained \\|c_xy\\| median | grid coverage |", "|---" * 9 + "|"]
+    shown = [d for d in DIAGNOSTICS if d[0] in ("curriculum/cxy_q50", "curriculum/grid_coverage")]
+    columns = [("grid distance", lambda m: m.get("grid_mean_distance", math.nan), 3),
+               ("grid falls", lambda m: m.get("grid_falls", math.nan), 0),
+               ("grid distance, |c_xy| > 1",
+                lambda m: fast_and_slow(m)["fast_distance"] if _logs_per_command(m) else math.nan, 2),
+               ("population distance", lambda m: m.get("population_mean_distance", math.nan), 3),
+               *((label, lambda m, key=key: second_half_mean(m, key), digits) for key, label, digits in shown)]
+    lines = ["| scenario | method | seed | " + " | ".join(_escape(label) for label, _, _ in columns) + " |",
+             "|---|---|---|" + "---|" * len(columns)]
     for t in sorted(trials, key=lambda t: (t["scenario"], t["method"], t["seed"])):
-        m = t["metrics"]
-        fast = fast_and_slow(m)["fast_distance"] if _per_command(m) else math.nan
-        cells = [m.get("grid_mean_distance", math.nan), m.get("grid_falls", math.nan), fast,
-                 m.get("population_mean_distance", math.nan), second_half_mean(m, "curriculum/cxy_q50"),
-                 second_half_mean(m, "curriculum/grid_coverage")]
-        text = ["n/a" if not math.isfinite(v) else f"{v:.{digits}f}" for v, digits in zip(cells, (3, 0, 2, 3, 2, 3))]
+        cells = [(value(t["metrics"]), digits) for _, value, digits in columns]
+        text = ["n/a" if not math.isfinite(v) else f"{v:.{digits}f}" for v, digits in cells]
         lines.append(f"| {t['scenario']} | {t['method']} | {t['seed']} | " + " | ".join(text) + " |")
     return lines
 
@@ -278,7 +290,7 @@ def predictors_table(trials: list[dict]) -> list[str]:
         return []
     labels = [f"{PREDICTORS[0][1]}: rho (p, trials)", f"{PREDICTORS[0][1]} within methods: mean rho (negative, p)",
               *(f"{label}: rho (p, trials)" for _, label in PREDICTORS[1:])]
-    header = " | ".join(label.replace("|", "\\|") for label in labels)
+    header = " | ".join(map(_escape, labels))
     return [f"| scenario | {header} |", "|---|" + "---|" * len(labels), *rows]
 
 
@@ -395,6 +407,8 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         if drew:
             fig.savefig(path)
             paths.append(path)
+        else:
+            path.unlink(missing_ok=True)
         plt.close(fig)
     return paths
 
@@ -433,6 +447,7 @@ def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[st
     panel per scenario, a colour per method."""
     points = coverage_points(trials)
     if not points:
+        path.unlink(missing_ok=True)  # compare.py embeds what is there: never a stale figure
         return None
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
                              sharex=True, sharey=True)
@@ -454,11 +469,12 @@ def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[st
 
 def speed_profile(runs: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """Where on the grid a method errs: the 125 grid commands grouped by their planar speed
-    ``|c_xy|`` (6 values on the 5x5x5 grid), each group's mean grid distance, mean and std over the
-    runs; None unless every run logged its per-command distances."""
-    if not runs or not all(_per_command(r["metrics"]) for r in runs):
+    ``|c_xy|`` (6 values on the 5x5x5 grid), each group's mean grid distance, then its mean and std
+    (ddof 0, as the evaluation curves' bands) over the runs; None unless every run logged its
+    per-command distances."""
+    if not runs or not all(_logs_per_command(r["metrics"]) for r in runs):
         return None
-    speed = np.linalg.norm(command_grid().numpy()[:, :2], axis=1).round(6)
+    speed = planar_speed()
     levels = np.unique(speed)
     per_run = np.array([[np.mean(np.asarray(r["metrics"]["grid_distance_per_command"])[speed == v]) for v in levels]
                         for r in runs])
@@ -466,11 +482,11 @@ def speed_profile(runs: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str], path: Path) -> Path | None:
-    """The diagnostics table's split, in full: grid distance against the command's |c_xy|, a panel
-    per scenario, a line per method, and standing still's distance (the commands' mean |c|)."""
+    """The diagnostics table's fast/slow split at each of the 6 |c_xy| values: grid distance against
+    the command's |c_xy|, a panel per scenario, a line per method, and standing still's distance
+    (the commands' mean |c|). No figure, and an old one removed, when no trial logged per command."""
     groups = group(trials)
-    grid = command_grid().numpy()
-    speed = np.linalg.norm(grid[:, :2], axis=1).round(6)
+    speed, grid = planar_speed(), command_grid().numpy()
     levels = np.unique(speed)
     still = [np.linalg.norm(grid[speed == v], axis=1).mean() for v in levels]
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
@@ -478,12 +494,12 @@ def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str]
     drew = False
     for ax, scenario in zip(axes[0], scenarios):
         for i, method in enumerate(methods):
-            profile = speed_profile(groups.get((method, scenario), []))
+            runs = groups.get((method, scenario), [])
+            profile = speed_profile(runs)
             if profile is None:
                 continue
             x, mean, std = profile
-            ax.plot(x, mean, "o-", ms=3, lw=1.2, color=f"C{i % 10}",
-                    label=f"{method} ({len(groups[(method, scenario)])})")
+            ax.plot(x, mean, "o-", ms=3, lw=1.2, color=f"C{i % 10}", label=f"{method} ({len(runs)})")
             ax.fill_between(x, mean - std, mean + std, color=f"C{i % 10}", alpha=0.12)
             drew = True
         ax.plot(levels, still, "k--", lw=0.8, label="standing still")
@@ -495,5 +511,7 @@ def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str]
     fig.tight_layout()
     if drew:
         fig.savefig(path)
+    else:
+        path.unlink(missing_ok=True)  # compare.py embeds what is there: never a stale figure
     plt.close(fig)
     return path if drew else None

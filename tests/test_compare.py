@@ -166,37 +166,46 @@ def test_the_report_lists_every_trial_with_its_seed():
                              curriculum_curve=[{"curriculum/cxy_q50": q, "curriculum/grid_coverage": 0.3}
                                                for q in (0.1, 0.1, 0.8, 0.6)])
     bare = fake("nsga2", "limited", 0, 0.9)  # no per-command grid, no curriculum curve
-    lines = report([logged, bare, fake("adr", "back", 2, 1.1)], "Test").splitlines()
+    trials = [logged, bare, fake("adr", "back", 2, 1.1), fake("random", "limited", 0, 0.5)]  # seed 0 after seed 1
+    lines = report(trials, "Test").splitlines()
     start = lines.index("## Per trial")
     rows = [line for line in lines[start:] if line.startswith("| ") and not line.startswith("| scenario")]
     assert [row.split(" | ")[:3] for row in rows] == [["| back", "adr", "2"], ["| limited", "nsga2", "0"],
-                                                        ["| limited", "random", "1"]]
+                                                        ["| limited", "random", "0"], ["| limited", "random", "1"]]
     fast = float(speed[speed > 1].mean())
-    assert rows[2] == f"| limited | random | 1 | 0.600 | 7 | {fast:.2f} | 0.300 | 0.70 | 0.300 |"
+    assert rows[3] == f"| limited | random | 1 | 0.600 | 7 | {fast:.2f} | 0.300 | 0.70 | 0.300 |"
     assert rows[1] == "| limited | nsga2 | 0 | 0.900 | n/a | n/a | 0.450 | n/a | n/a |"
-    assert "</details>" in lines[start:]
+    assert lines[start + 2].startswith("<details>") and "</details>" in lines[start:]
 
 
 def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
     """speed_profile: the 125 commands fall in 6 |c_xy| groups; per group, the mean over the group's
-    commands, then mean and std over runs; the figure draws a panel per scenario."""
+    commands, then mean and std over runs; the figure draws a panel per scenario, and is removed
+    when no trial logged per-command results (compare.py embeds whatever file is there)."""
     from mol_torchrl.analysis import figures, speed_profile
     from mol_torchrl.metrics import command_grid
 
-    speed = command_grid()[:, :2].norm(dim=1)
+    grid = command_grid()
+    speed, yaw = grid[:, :2].norm(dim=1), grid[:, 2].abs()  # every |c_xy| group holds every yaw rate
     runs = []
     for seed, shift in enumerate((0.0, 0.2)):
         run = fake("random", "limited", seed, 0.7)
-        run["metrics"].update(grid_distance_per_command=(speed + shift).tolist(), grid_fell_per_command=[0] * 125)
+        run["metrics"].update(grid_distance_per_command=(speed + yaw + shift).tolist(),
+                              grid_fell_per_command=[0] * 125)
         runs.append(run)
     levels, mean, std = speed_profile(runs)
     assert levels == pytest.approx([0.0, 0.5, 2**-0.5, 1.0, 1.25**0.5, 2**0.5])
-    assert mean == pytest.approx(levels + 0.1) and std == pytest.approx(np.full(6, 0.1))
+    assert mean == pytest.approx(levels + float(yaw.mean()) + 0.1) and std == pytest.approx(np.full(6, 0.1))
     assert speed_profile([*runs, fake("nsga2", "limited", 0, 0.9)]) is None  # one run without per-command results
     path, adr = tmp_path / "grid_by_speed.png", fake("adr", "back", 0, 1.1)
     for run in (*runs, adr):
         run["metrics"]["simulations"] = 200  # the reward curves' x axis
     assert path in figures([*runs, adr], tmp_path) and path.stat().st_size > 10_000
+    from mol_torchrl.plots import plt
+
+    assert plt.imread(path).shape[1] == 2 * 4 * 120  # two scenarios' panels, 4 inches each at 120 dpi
+    figures([adr], tmp_path)
+    assert not path.exists()
 
 
 def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):
