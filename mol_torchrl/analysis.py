@@ -353,11 +353,17 @@ def methods_in(trials: list[dict]) -> list[str]:
     return sorted(present, key=lambda m: (order.get(algorithm(m), len(order)), m != algorithm(m), m))
 
 
+FIGURES = ("grid_vs_coverage", "grid_by_speed", "eval_curves", "reward_curves")  # besides METRICS' bars
+
+
 def figures(trials: list[dict], out: Path) -> list[Path]:
     """Distance, density and falls bars per scenario; grid distance against coverage and against
     the command's speed; grid distance against simulations (the evaluations during training) and
-    reward curves, mean +- std over seeds."""
+    reward curves, mean +- std over seeds. Each call first removes the figures an earlier one drew:
+    a figure with nothing to draw is then absent, never stale (compare.py embeds what is there)."""
     out.mkdir(parents=True, exist_ok=True)
+    for name in (*(m for m, _ in METRICS), *FIGURES):
+        (out / f"{name}.png").unlink(missing_ok=True)
     s, groups = summary(trials), group(trials)
     methods = methods_in(trials)
     scenarios = sorted({k[1] for k in s})
@@ -407,8 +413,6 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         if drew:
             fig.savefig(path)
             paths.append(path)
-        else:
-            path.unlink(missing_ok=True)
         plt.close(fig)
     return paths
 
@@ -447,7 +451,6 @@ def _coverage_scatter(trials: list[dict], methods: list[str], scenarios: list[st
     panel per scenario, a colour per method."""
     points = coverage_points(trials)
     if not points:
-        path.unlink(missing_ok=True)  # compare.py embeds what is there: never a stale figure
         return None
     fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
                              sharex=True, sharey=True)
@@ -484,7 +487,7 @@ def speed_profile(runs: list[dict]) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str], path: Path) -> Path | None:
     """The diagnostics table's fast/slow split at each of the 6 |c_xy| values: grid distance against
     the command's |c_xy|, a panel per scenario, a line per method, and standing still's distance
-    (the commands' mean |c|). No figure, and an old one removed, when no trial logged per command."""
+    (the commands' mean |c|). No figure when no trial logged per command."""
     groups = group(trials)
     speed, grid = planar_speed(), command_grid().numpy()
     levels = np.unique(speed)
@@ -511,7 +514,5 @@ def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str]
     fig.tight_layout()
     if drew:
         fig.savefig(path)
-    else:
-        path.unlink(missing_ok=True)  # compare.py embeds what is there: never a stale figure
     plt.close(fig)
     return path if drew else None

@@ -184,6 +184,7 @@ def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
     when no trial logged per-command results (compare.py embeds whatever file is there)."""
     from mol_torchrl.analysis import figures, speed_profile
     from mol_torchrl.metrics import command_grid
+    from mol_torchrl.plots import plt
 
     grid = command_grid()
     speed, yaw = grid[:, :2].norm(dim=1), grid[:, 2].abs()  # every |c_xy| group holds every yaw rate
@@ -201,8 +202,6 @@ def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
     for run in (*runs, adr):
         run["metrics"]["simulations"] = 200  # the reward curves' x axis
     assert path in figures([*runs, adr], tmp_path) and path.stat().st_size > 10_000
-    from mol_torchrl.plots import plt
-
     assert plt.imread(path).shape[1] == 2 * 4 * 120  # two scenarios' panels, 4 inches each at 120 dpi
     figures([adr], tmp_path)
     assert not path.exists()
