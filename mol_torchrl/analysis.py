@@ -362,8 +362,9 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
     reward curves, mean +- std over seeds. Each call first removes the figures an earlier one drew:
     a figure with nothing to draw is then absent, never stale (compare.py embeds what is there)."""
     out.mkdir(parents=True, exist_ok=True)
-    for name in (*(m for m, _ in METRICS), *FIGURES):
-        (out / f"{name}.png").unlink(missing_ok=True)
+    path = {name: out / f"{name}.png" for name in (*(m for m, _ in METRICS), *FIGURES)}  # each name once
+    for old in path.values():
+        old.unlink(missing_ok=True)
     s, groups = summary(trials), group(trials)
     methods = methods_in(trials)
     scenarios = sorted({k[1] for k in s})
@@ -382,14 +383,13 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         ax.legend(fontsize=7)
         ax.grid(axis="y", alpha=0.3)
         fig.tight_layout()
-        path = out / f"{metric}.png"
-        fig.savefig(path)
+        fig.savefig(path[metric])
         plt.close(fig)
-        paths.append(path)
-    for path in (_coverage_scatter(trials, methods, scenarios, out / "grid_vs_coverage.png"),
-                 _speed_profiles(trials, methods, scenarios, out / "grid_by_speed.png")):
-        if path is not None:
-            paths.append(path)
+        paths.append(path[metric])
+    for drawn in (_coverage_scatter(trials, methods, scenarios, path["grid_vs_coverage"]),
+                  _speed_profiles(trials, methods, scenarios, path["grid_by_speed"])):
+        if drawn is not None:
+            paths.append(drawn)
     for name, ylabel in (("eval_curves", "grid mean distance"), ("reward_curves", "mean reward per step")):
         fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False)
         drew = False
@@ -409,10 +409,9 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         axes[0][0].set_ylabel(ylabel)
         axes[0][0].legend(fontsize=7)
         fig.tight_layout()
-        path = out / f"{name}.png"
         if drew:
-            fig.savefig(path)
-            paths.append(path)
+            fig.savefig(path[name])
+            paths.append(path[name])
         plt.close(fig)
     return paths
 
