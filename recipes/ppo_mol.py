@@ -388,7 +388,7 @@ def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float
         row["population_density"] = float(quadrant_density(run.curriculum.population()["command"], run.space))
         diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space),
                                              told_generation=rollout.generation)
-        row.update({f"curriculum/{k}": v for k, v in diagnostics.items()})
+        row.update({f"curriculum/{k}": v for k, v in {**diagnostics, **run.curriculum.diagnostics()}.items()})
     return row
 
 

@@ -74,6 +74,15 @@ def test_state_dict_restores_the_next_ask(name):
         a.tell(measure(pa))
         b.tell(measure(pb))
     assert torch.equal(a.population()["command"], b.population()["command"])
+    assert a.diagnostics() == b.diagnostics()
+
+
+def test_adr_checkpoint_keeps_its_decided_means():
+    a = run(ADRCurriculum(CommandSpace(), 40, buffer_size=3, seed=3), 4)
+    assert sum(key.startswith("adr_decided_") for key in a.diagnostics()) == 6  # every bound decided
+    b = ADRCurriculum(CommandSpace(), 40, buffer_size=3, seed=99)
+    b.load_state_dict(a.state_dict())
+    assert b.diagnostics() == a.diagnostics()
 
 
 @pytest.mark.parametrize("name", sorted(CURRICULA))
@@ -289,12 +298,14 @@ def test_adr_bounds_follow_the_rule_by_hand():
     """After every tell, ADR's ranges equal a hand model of the rule: each boundary result goes to
     its bound's buffer; when it holds m results, their mean >= t_high moves the bound outwards by
     delta (never past the space), <= t_low inwards by delta (never inside the initial range),
-    anything between leaves it; the buffer empties. Boundary commands sit on the current bound."""
+    anything between leaves it; the buffer empties. Boundary commands sit on the current bound.
+    ``diagnostics()`` reports the bounds and each decided buffer's mean, as the model has them."""
     m, delta, t_low, t_high, half = 4, 0.25, 0.6, 1.2, 0.2
     c = ADRCurriculum(CommandSpace(), 12, buffer_size=m, delta=delta, t_low=t_low, t_high=t_high,
                       initial_half_width=half, seed=0)
     low, high = [-half] * 3, [half] * 3
     buffers = {(k, s): [] for k in range(3) for s in (0, 1)}
+    decided = {}
     events = set()
     g = torch.Generator().manual_seed(1)
     for generation in range(60):
@@ -316,7 +327,7 @@ def test_adr_bounds_follow_the_rule_by_hand():
             if len(buffers[k, s]) < m:
                 continue
             mean = sum(buffers[k, s]) / m
-            buffers[k, s] = []
+            buffers[k, s], decided[k, s] = [], mean
             bounds = high if s == 1 else low
             outwards = 1.0 if s == 1 else -1.0
             if mean >= t_high:
@@ -331,6 +342,10 @@ def test_adr_bounds_follow_the_rule_by_hand():
                 events.add("hold")
         assert c.high.tolist() == pytest.approx(high, abs=1e-6), generation
         assert c.low.tolist() == pytest.approx(low, abs=1e-6), generation
+        names, sides = ("vx", "vy", "wz"), ("low", "high")
+        expected = {f"adr_{sides[s]}_{names[k]}": (low, high)[s][k] for k in range(3) for s in (0, 1)}
+        expected.update({f"adr_decided_{sides[s]}_{names[k]}": mean for (k, s), mean in decided.items()})
+        assert c.diagnostics() == pytest.approx(expected, abs=1e-6), generation
     assert events == {"widen", "widen, capped at the space", "narrow", "narrow, capped at the initial range", "hold"}
 
 

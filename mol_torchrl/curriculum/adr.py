@@ -81,6 +81,8 @@ class ADRCurriculum(Curriculum):
         # one buffer per (dimension, side): side 0 is the low bound, 1 the high bound
         self.buffers = torch.zeros(self.space.dim, 2, buffer_size)
         self.counts = torch.zeros(self.space.dim, 2, dtype=torch.int64)
+        # each bound's last decision: its buffer's mean performance (NaN before the first one)
+        self.decided_mean = torch.full((self.space.dim, 2), float("nan"))
         self.archive = CommandArchive(self.device)
 
     def _ask(self) -> torch.Tensor:
@@ -115,11 +117,24 @@ class ADRCurriculum(Curriculum):
                 self.counts[k, s] = 0
 
     def _update_bound(self, k: int, side: int, mean: float) -> None:
+        self.decided_mean[k, side] = mean
         step = self.delta if mean >= self.t_high else -self.delta if mean <= self.t_low else 0.0
         if side == 1:
             self.high[k] = min(max(float(self.high[k]) + step, float(self.initial_high[k])), float(self.space.high[k]))
         else:
             self.low[k] = max(min(float(self.low[k]) - step, float(self.initial_low[k])), float(self.space.low[k]))
+
+    def diagnostics(self) -> dict[str, float]:
+        """Each bound (``adr_low_vx``, ``adr_high_vx``, ...) and, once it has decided, the mean
+        performance of its last full buffer (``adr_decided_low_vx``, ...): why a bound does or does
+        not move, against ``t_low`` and ``t_high``."""
+        out = {}
+        for k, name in enumerate(self.space.names):
+            for side, label in enumerate(("low", "high")):
+                out[f"adr_{label}_{name}"] = float((self.low, self.high)[side][k])
+                if not self.decided_mean[k, side].isnan():  # absent, not NaN: metrics.json stays JSON
+                    out[f"adr_decided_{label}_{name}"] = float(self.decided_mean[k, side])
+        return out
 
     def population(self) -> TensorDict:
         return self.archive.select(self.population_size) if len(self.archive) else self.ask()
@@ -127,13 +142,16 @@ class ADRCurriculum(Curriculum):
     def _state(self) -> dict:
         return {
             "low": self.low.clone(), "high": self.high.clone(), "buffers": self.buffers.clone(),
-            "counts": self.counts.clone(), "archive": to_state(self.archive.data),
+            "counts": self.counts.clone(), "decided_mean": self.decided_mean.clone(),
+            "archive": to_state(self.archive.data),
             "boundary": getattr(self, "_boundary", None),
         }
 
     def _load_state(self, state: dict) -> None:
         self.low, self.high = state["low"].clone(), state["high"].clone()
         self.buffers, self.counts = state["buffers"].clone(), state["counts"].clone()
+        if "decided_mean" in state:  # absent from checkpoints written before 2026-12-14
+            self.decided_mean = state["decided_mean"].clone()
         self.archive.data = td_or_none(state["archive"], self.device)
         if state["boundary"] is not None:
             self._boundary = state["boundary"]

@@ -124,6 +124,10 @@ class Curriculum(abc.ABC):
     def _annotate(self, asked: TensorDict) -> None:  # noqa: B027 (optional hook)
         """Add algorithm-specific entries to a freshly asked population."""
 
+    def diagnostics(self) -> dict[str, float]:
+        """Algorithm-specific figures of the current state, logged each generation (none by default)."""
+        return {}
+
     def _state(self) -> dict:
         return {}
 
