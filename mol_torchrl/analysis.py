@@ -238,8 +238,10 @@ def spearman(x, y) -> tuple[float, float]:
 
 
 def _rankable(pairs: list[tuple[float, float]]) -> list[tuple[float, float]]:
-    """The finite pairs, or none where either side is constant among them (nothing to rank)."""
-    pairs = [(d, x) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
+    """The finite pairs, or none where either side is constant among them (nothing to rank). Both
+    sides are rounded to 6 decimals first: two second-half means of the same float32 figures differ
+    in the 9th (MOEA/D's run coverages 0.2216000016 and 0.2216000020) and must tie, not rank."""
+    pairs = [(round(d, 6), round(x, 6)) for d, x in pairs if math.isfinite(d) and math.isfinite(x)]
     return pairs if min(len({d for d, _ in pairs}), len({x for _, x in pairs})) >= 2 else []
 
 

@@ -241,6 +241,8 @@ def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_pat
     flat = [trial("random", "run", s, 0.5, 0.1 * s, 0.1 * s) for s in range(4)]  # a constant distance: no rank
     assert "| run | n/a | n/a | n/a |" in predictors_table(limited + flat) and "nan" not in "".join(
         predictors_table(limited + flat))
+    noise = [trial("moead", "limited", s, 0.8 + 0.1 * s, 0.2216000016 + 4e-10 * s, 0.2) for s in range(2)]
+    assert "| +0.00 (1 of 2 negative, p = 1) |" in predictors_table(limited + noise)[2]  # float32 noise ties
     assert "## What goes with a low grid distance" in report(limited + back, "Test")
     points = coverage_points(limited + back)
     assert points == {("random", "limited"): [(0.30, 0.6), (0.32, 0.7)],
