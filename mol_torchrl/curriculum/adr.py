@@ -8,7 +8,7 @@ episode* for that bound. Its performance (the mean positive reward per step, in 
 the bound's buffer; when the buffer holds ``buffer_size`` results, their mean decides: >= t_high
 widens the bound by ``delta`` (outwards, never past the command space), <= t_low narrows it
 (inwards, never past the initial range); the buffer then empties. A result is one told command:
-the recipe tells each command once per generation (its mean over the generation's rollouts), so a
+the recipe tells each command once per generation (its mean over the generation's last rollout), so a
 bound decides every ``2 d m / (n p_b)`` generations, 58 at the paper's n = 50, d = 3, m = 240.
 
 Like Random, ADR keeps an archive of every command told, from which NSGA-II survival picks the
