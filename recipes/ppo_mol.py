@@ -385,8 +385,9 @@ def rollout_row(run: Run, rollout: Rollout, simulations: int, mean_reward: float
     if rollout.fitness is not None:
         fit = rollout.fitness
         row["population_distance"] = float(mean_distance(fit["command"], fit["velocity"]))
-        row["population_density"] = float(quadrant_density(run.curriculum.population()["command"], run.space))
-        diagnostics = generation_diagnostics(batch, run.curriculum.population(), command_grid(run.space),
+        population = run.curriculum.population()  # Random's and ADR's: a survival over their whole archive
+        row["population_density"] = float(quadrant_density(population["command"], run.space))
+        diagnostics = generation_diagnostics(batch, population, command_grid(run.space),
                                              told_generation=rollout.generation)
         row.update({f"curriculum/{k}": v for k, v in {**diagnostics, **run.curriculum.diagnostics()}.items()})
     return row
