@@ -5,20 +5,27 @@ For N envs and a control period, in short interleaved rounds (median of ``--roun
   (a) raw ``mujoco.batch.Batch`` of the env's own model on ``--threads`` cores (all by default),
       fed random position targets (a fixed table of 64, as the env's random actions below),
       restarted from the env's reset state every episode: the physics limit;
-  (b) ``TransformedEnv(QuadrupedEnv, VelocityCommand).rollout`` with a random policy (the same
+  (a') the same raw ``Batch`` replaying (d)'s own actions of its latest rollout (position targets
+      from the applied actions, as the env makes them), its envs restarted where (d)'s episodes
+      ended: physics of the policy's states (contacts, falls), like for like with (d);
+  (b) ``FastResetEnv(QuadrupedEnv, VelocityCommand).rollout`` with a random policy (the same
       table of actions, set by a one-line policy: no spec sampling);
   (c) ``CurriculumCollector`` (TorchRL's ``Collector``) with the recipe's actor, NSGA-II;
   (d) the recipe's real training iteration (recipes/ppo_mol.py at its defaults but N and the
       period: collection, curriculum ask/tell and fitness, advantages, U epochs of PPO
       minibatches, the per-rollout log row), after one warm-up iteration (which compiles);
-  and an estimated ceiling of (d): (a)'s time plus (d)'s PPO update (timed inside (d)), what (d)
-  would be if everything but the update cost (a)'s physics (it leaves out the per-rollout
-  bookkeeping, and (a)'s physics is not exactly the env's: an estimate, not a bound).
-Env steps per second and the ratio to (a). ``--isolate`` times instead the components named in
+  and an estimated ceiling of (d): (a')'s time plus (d)'s PPO update (timed inside (d)).
+Env steps per second, the ratio to (a) (random targets) and to (a') (replayed actions), and each
+layer's physics share: the seconds inside ``Batch.step`` (timed inside the env, and around the
+raw rows' calls) over the layer's wall time. ``--isolate`` times instead the components named in
 benchmarks/README.md (actor paths, TorchRL module outputs, the PPO minibatch step) one by one.
 
     python benchmarks/training_throughput.py [--sizes 50 256] [--periods 0.02 0.1] [--rounds 3] [--threads 1]
     python benchmarks/training_throughput.py --isolate
+    python benchmarks/training_throughput.py --components [--threads 1]
+
+``--components`` splits (d)'s batch step at N = 50 into what each part of the loop costs above
+physics (timers wrapped around the methods that do each part; nested parts are subtracted).
 """
 
 from __future__ import annotations
@@ -56,7 +63,8 @@ except ImportError:  # run as a script from the repository root
     from report import write_section
 
 STEPS = 400
-CEILING = "(d) ceiling: (a) + (d)'s PPO update"
+CEILING = "(d) ceiling: (a') + (d)'s PPO update"
+RAW, REPLAY = "(a) raw mujoco.batch, random targets", "(a') raw mujoco.batch, (d)'s actions replayed"
 
 
 def action_table(n: int) -> torch.Tensor:
@@ -64,24 +72,40 @@ def action_table(n: int) -> torch.Tensor:
 
 
 class Raw:
-    """(a): the env's model in a bare Batch on the ladder's cores, random targets, restarted per episode."""
+    """(a): the env's model in a bare Batch on the ladder's cores, random targets, restarted per
+    episode; with ``replay`` (a'): the targets of another layer's latest rollout, its envs
+    restarted where that rollout's episodes ended."""
 
-    def __init__(self, n: int, period: float, threads: int):
+    def __init__(self, n: int, period: float, threads: int, replay: Training | None = None):
         env = QuadrupedEnv(n, seed=0, control_period=period)
         env.reset()
-        q = env.quadruped
-        self.substeps = env.sim.substeps
+        q = self.quadruped = env.quadruped
+        self.substeps, self.action_scale = env.sim.substeps, env.config.action_scale
         self.batch = Batch(q.mj, n, threads or os.cpu_count())
         self.start = (env.sim.qpos.copy(), env.sim.qvel.copy())
         self.qpos, self.qvel, self.ctrl = self.batch.bind("qpos"), self.batch.bind("qvel"), self.batch.bind("ctrl")
         self.targets = np.clip(q.stand + 0.5 * action_table(n).numpy(), q.ctrl_low, q.ctrl_high)
+        self.replay = replay
+        self.physics_seconds = 0.0
 
     def rollout(self) -> None:
         self.qpos[:], self.qvel[:] = self.start
         self.batch.forward()
+        targets, ends = self.targets, None
+        if self.replay is not None:  # the env's own targets from its applied actions (clipped, dead zone)
+            batch, q = self.replay.last_batch, self.quadruped
+            applied = batch["next", "applied_action"].numpy().transpose(1, 0, 2)  # [T, N, 12]
+            targets = np.clip(q.stand + self.action_scale * applied, q.ctrl_low, q.ctrl_high)
+            ends = batch["next", "done"].numpy()[..., 0].T  # [T, N]
         for t in range(STEPS):
-            self.ctrl[:] = self.targets[t % 64]
+            self.ctrl[:, self.quadruped.act_idx] = targets[t % len(targets)]
+            tick = time.perf_counter()
             self.batch.step(nstep=self.substeps)
+            self.physics_seconds += time.perf_counter() - tick
+            if ends is not None and ends[t].any():  # where the replayed episode ended: a fresh start
+                ids = np.flatnonzero(ends[t])
+                self.qpos[ids], self.qvel[ids] = self.start[0][ids], self.start[1][ids]
+                self.batch.forward(ids=ids)
 
 
 def reset_share(batch: TensorDict) -> float:
@@ -101,6 +125,10 @@ class EnvRollout:
         table, step = action_table(n), iter(range(10**9))
         self.policy = lambda td: td.set("action", table[next(step) % 64])
 
+    @property
+    def physics_seconds(self) -> float:
+        return self.env.base_env.physics_seconds
+
     def rollout(self) -> TensorDict:
         return self.env.rollout(STEPS, self.policy, break_when_any_done=False)
 
@@ -114,6 +142,11 @@ class Collection:
         collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), n, seed=0),
                                         rollouts_per_generation=cfg.rollouts_per_generation)
         self.batches = iter(collector)
+        self.env = env
+
+    @property
+    def physics_seconds(self) -> float:
+        return self.env.base_env.physics_seconds
 
     def rollout(self) -> TensorDict:
         return next(self.batches).batch
@@ -129,10 +162,14 @@ class Training:
         self.rollout()  # warm-up: compiles the PPO step for both minibatch shapes
         self.update_seconds.clear()
 
+    @property
+    def physics_seconds(self) -> float:
+        return self.run.env.base_env.physics_seconds
+
     def rollout(self) -> TensorDict:
         run = self.run
         rollout = next(self.rollouts)
-        batch = rollout.batch
+        batch = self.last_batch = rollout.batch
         run.norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
         mean_reward = float(batch["next", "reward"].mean())
         tick = time.perf_counter()
@@ -143,25 +180,33 @@ class Training:
         return batch
 
 
-def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple[float, float | None]]:
-    """Per layer: env steps per second (median over rounds) and the share of steps with a reset."""
+def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple]:
+    """Per layer: env steps per second (median over rounds), the share of its wall time inside
+    ``Batch.step`` and the share of steps with a reset."""
     cfg = ppo_mol.Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
-    layers = {"(a) raw mujoco.batch": Raw(n, period, threads), "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
-              "(c) CurriculumCollector + actor": Collection(cfg, n), "(d) recipe training iteration": Training(cfg)}
-    times, resets = {name: [] for name in layers}, {name: [] for name in layers}
+    training = Training(cfg)
+    layers = {RAW: Raw(n, period, threads), REPLAY: Raw(n, period, threads, replay=training),
+              "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
+              "(c) CurriculumCollector + actor": Collection(cfg, n),
+              "(d) recipe training iteration": training}
+    order = [name for name in layers if name != REPLAY] + [REPLAY]  # (a') replays the (d) rollout just made
+    times, physics, resets = ({name: [] for name in layers} for _ in range(3))
     for _ in range(rounds):
-        for name, layer in layers.items():
-            tick = time.perf_counter()
+        for name in order:
+            layer = layers[name]
+            tick, before = time.perf_counter(), layer.physics_seconds
             batch = layer.rollout()
             times[name].append(time.perf_counter() - tick)
+            physics[name].append(layer.physics_seconds - before)
             if batch is not None:  # (a) has no tensordict, nor resets
                 resets[name].append(reset_share(batch))
-    rates = {name: (n * STEPS / statistics.median(t), statistics.fmean(resets[name]) if resets[name] else None)
-             for name, t in times.items()}
-    # what (d) would be if everything but its PPO update cost (a)'s physics: an estimate of how
-    # far collection-side work alone could take (d)
-    ppo = statistics.median(layers["(d) recipe training iteration"].update_seconds)
-    rates[CEILING] = (n * STEPS / (statistics.median(times["(a) raw mujoco.batch"]) + ppo), None)
+    rates = {name: (n * STEPS / statistics.median(times[name]),
+                    statistics.fmean(p / t for p, t in zip(physics[name], times[name])),
+                    statistics.fmean(resets[name]) if resets[name] else None) for name in layers}
+    # what (d) would be if everything but its PPO update cost the physics of its own actions: an
+    # estimate of how far collection-side work alone could take (d)
+    ppo = statistics.median(training.update_seconds)
+    rates[CEILING] = (n * STEPS / (statistics.median(times[REPLAY]) + ppo), None, None)
     return rates
 
 
@@ -315,6 +360,85 @@ def isolate() -> str:
     return "\n".join(lines)
 
 
+class Timers:
+    """Wall time of methods, by label, through wrappers installed on their classes."""
+
+    def __init__(self):
+        self.seconds: dict[str, float] = {}
+        self._undo = []
+
+    def wrap(self, owner, name: str, label: str) -> None:
+        function = owner.__dict__[name]
+        seconds = self.seconds
+
+        def timed_call(*args, **kwargs):
+            tick = time.perf_counter()
+            try:
+                return function(*args, **kwargs)
+            finally:
+                seconds[label] = seconds.get(label, 0.0) + time.perf_counter() - tick
+
+        setattr(owner, name, timed_call)
+        self._undo.append((owner, name, function))
+
+    def restore(self) -> None:
+        for owner, name, function in reversed(self._undo):
+            setattr(owner, name, function)
+
+
+def components(threads: int, rounds: int, out: Path) -> str:
+    """(d)'s batch step at N = 50 split into its parts, ms per batch step (medians over rounds)."""
+    from torchrl.envs.common import EnvBase
+
+    from mol_torchrl.envs import FastResetEnv
+    from mol_torchrl.envs.simulator import QuadrupedSim
+    from mol_torchrl.ppo import GaussianPolicy, PPOUpdate
+    from mol_torchrl.task import VelocityCommand
+
+    n = 50
+    training = Training(ppo_mol.Config(num_envs=n, threads=threads, out=str(out / "components")))
+    timers = Timers()
+    parts = [(QuadrupedSim, "_advance", "physics"), (QuadrupedEnv, "_step", "env step"),
+             (VelocityCommand, "_step", "task step"), (EnvBase, "step", "EnvBase.step"),
+             (FastResetEnv, "maybe_reset", "partial resets"), (EnvBase, "_step_and_maybe_reset", "step and reset"),
+             (GaussianPolicy, "forward", "policy"), (Collector, "rollout", "collector rollout"),
+             (PPOUpdate, "__call__", "PPO update")]
+    for owner, name, label in parts:
+        timers.wrap(owner, name, label)
+    per_round = []
+    try:
+        for _ in range(rounds):
+            timers.seconds.clear()
+            tick = time.perf_counter()
+            training.rollout()
+            wall = time.perf_counter() - tick
+            t = dict(timers.seconds)
+            per_round.append({
+                "physics (Batch.step)": t["physics"],
+                "env step less physics (actions in, output out)": t["env step"] - t["physics"],
+                "task transform step (the tracking reward)": t["task step"],
+                "TorchRL's step path (EnvBase.step less the env's and the task's)":
+                    t["EnvBase.step"] - t["env step"] - t["task step"],
+                "partial resets (FastResetEnv.maybe_reset)": t["partial resets"],
+                "step_mdp and the rest of step_and_maybe_reset":
+                    t["step and reset"] - t["EnvBase.step"] - t["partial resets"],
+                "policy (GaussianPolicy)": t["policy"],
+                "the Collector's own loop (carrier, stacking)":
+                    t["collector rollout"] - t["step and reset"] - t["policy"],
+                "PPO update (per rollout, spread over its steps)": t["PPO update"],
+                "the rest (curriculum, fitness, norm, log row)": wall - t["collector rollout"] - t["PPO update"],
+            })
+    finally:
+        timers.restore()
+    lines = ["| part of a batch step | ms per batch step | share of the wall time |", "|---|---|---|"]
+    wall = statistics.median(sum(r.values()) for r in per_round)
+    for label in per_round[0]:
+        ms = statistics.median(r[label] for r in per_round) / STEPS * 1e3
+        lines.append(f"| {label} | {ms:.3f} | {ms / (wall / STEPS * 1e3):.0%} |")
+    lines.append(f"| **all** | **{wall / STEPS * 1e3:.3f}** | 100% |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--sizes", nargs="+", type=int, default=[50, 256])
@@ -326,30 +450,43 @@ def main() -> None:
     parser.add_argument("--out", default="runs/training_throughput")
     parser.add_argument("--isolate", action="store_true", help="time the components one by one instead")
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
+    parser.add_argument("--components", action="store_true", help="split (d)'s batch step into its parts instead")
     args = parser.parse_args()
+    if args.components:
+        text = components(args.threads, args.rounds, Path(args.out))
+        print(text)
+        if not args.no_write:
+            cores = args.threads or os.cpu_count()
+            write_section(f"training_components_threads{cores}",
+                          f"(d)'s batch step at N = 50, 0.02 s, {cores} thread(s), split into its parts (median of "
+                          f"{args.rounds} rollouts; timers wrapped around each part, nested parts subtracted: the "
+                          f"wrappers add a few microseconds to each).\n\n" + text)
+        return
     if args.isolate:
         text = isolate()
         print(text)
         if not args.no_write:
             write_section("training_throughput_isolated", "Components timed one by one (one thread).\n\n" + text)
         return
-    rows = ["| period (s) | N | layer | env steps/s | vs (a) | steps with a reset |", "|---|---|---|---|---|---|"]
+    rows = ["| period (s) | N | layer | env steps/s | vs (a) | vs (a') | physics share | steps with a reset |",
+            "|---|---|---|---|---|---|---|---|"]
+    dash = lambda x, fmt: "-" if x is None else format(x, fmt)  # noqa: E731
     for period in args.periods:
         for n in args.sizes:
             result = ladder(n, period, args.rounds, Path(args.out), args.threads)
-            raw = result["(a) raw mujoco.batch"][0]
-            for name, (rate, share) in result.items():
-                rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x | "
-                            f"{'-' if share is None else f'{share:.2f}'} |")
+            raw, replay = result[RAW][0], result[REPLAY][0]
+            for name, (rate, physics, share) in result.items():
+                rows.append(f"| {period:g} | {n} | {name} | {rate:,.0f} | {rate / raw:.2f}x | {rate / replay:.2f}x | "
+                            f"{dash(physics, '.0%')} | {dash(share, '.2f')} |")
                 print(rows[-1], flush=True)
     cores = args.threads or os.cpu_count()
     text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
             f"{cores} of the machine's {os.cpu_count()} cores for every layer (MuJoCo's pool and PPO); the recipe's "
             f"defaults but N and the period "
             f"(PPO: {ppo_mol.Config.updates_per_rollout} epochs x {ppo_mol.Config.minibatches} minibatches "
-            f"per rollout, compiled); steps with a reset: the share of a rollout's batch steps at which some "
-            f"env's episode ended (each one a TorchRL partial reset; (b)'s random policy and the untrained actor "
-            f"fall often).\n\n" + "\n".join(rows))
+            f"per rollout, compiled); physics share: the layer's seconds inside `Batch.step` over its wall time; "
+            f"steps with a reset: the share of a rollout's batch steps at which some env's episode ended (each one "
+            f"a partial reset; (b)'s random policy and the untrained actor fall often).\n\n" + "\n".join(rows))
     print(text)
     if not args.no_write:  # one section per thread count: the default table stays the all-cores one
         section = "training_throughput" if args.threads == 0 else f"training_throughput_threads{args.threads}"

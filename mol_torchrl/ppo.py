@@ -106,9 +106,16 @@ class GaussianPolicy(TensorDictModuleBase):
     The same distribution as the :class:`ProbabilisticActor` the loss uses, drawn as it draws
     (``Normal.rsample``: ``loc + scale * eps``, ``eps`` from ``normal_()``), with the log-density
     written as ``Normal.log_prob`` writes it, summed over the action, from the same parameters: so
-    the same actions and log-probabilities, bit for bit. ``ProbabilisticActor`` spends three module calls and a
-    distribution object per step on it (1.07 against 0.58 ms at 50 envs, measured with
-    ``benchmarks/training_throughput.py --isolate``).
+    the same actions and log-probabilities, bit for bit. ``ProbabilisticActor`` spends three
+    module calls and a distribution object per step on it.
+
+    What does not change from one step to the next is computed once per update of what it
+    depends on (the :class:`StepConstants`): the normaliser's ``sqrt(var + eps)``, a
+    state-independent scale and the log-density's ``2 scale^2`` and ``log scale``; each is the
+    very tensor the step would compute, recomputed when a tensor it is made from holds other
+    values (a norm update, an optimizer step, a loaded state dict). The network
+    of a :func:`make_actor_critic` actor runs its layers' functions directly (``F.linear``,
+    ``F.elu``: the modules' own calls, without ``nn.Module.__call__``); any other network is called.
     """
 
     def __init__(self, net: nn.Module, in_keys: Sequence[str] = POLICY_KEYS):
@@ -116,17 +123,76 @@ class GaussianPolicy(TensorDictModuleBase):
         self.net = net
         self.in_keys = list(in_keys)
         self.out_keys = ["loc", "scale", "action", LOG_PROB_KEY]
+        self.constants = StepConstants()
+        self._layers = _plain_layers(net)
+
+    def _loc_and_scale(self, inputs) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """loc, scale, ``2 scale^2`` and ``log scale``."""
+        net = self.net
+        if self._layers is None:  # a network of another shape: its own forward, nothing cached
+            loc, scale = net(*inputs)
+            return loc, scale, 2 * scale**2, scale.log()
+        norm = net.norm
+        std = self.constants.get("std", (norm.var,), lambda: torch.sqrt(norm.var + norm.eps))
+        h = ((torch.cat(inputs, dim=-1) - norm.mean) / std).clamp(-norm.clip, norm.clip)
+        for function, args in self._layers:
+            h = function(h, *args)
+        head, loc = net.head, h
+        scale, two_var, log_scale = self.constants.get(
+            ("scale", loc.shape, loc.dtype), tuple(head.parameters()), lambda: _scale_constants(head, loc))
+        return loc, scale, two_var, log_scale
 
     def forward(self, tensordict: TensorDictBase) -> TensorDictBase:
-        loc, scale = self.net(*(tensordict.get(key) for key in self.in_keys))
+        loc, scale, two_var, log_scale = self._loc_and_scale([tensordict.get(key) for key in self.in_keys])
         if exploration_type() == ExplorationType.RANDOM:  # collectors set it; otherwise the mean, as
             action = loc + torch.empty_like(loc).normal_() * scale  # ProbabilisticActor's default
         else:
             action = loc
-        log_prob = (-((action - loc) ** 2) / (2 * scale**2) - scale.log() - _LOG_SQRT_2PI).sum(-1)
+        log_prob = (-((action - loc) ** 2) / two_var - log_scale - _LOG_SQRT_2PI).sum(-1)
         for key, value in zip(self.out_keys, (loc, scale, action, log_prob)):
             tensordict.set(key, value)
         return tensordict
+
+
+class StepConstants:
+    """Values computed from small tensors that change rarely (buffers, parameters), kept until
+    one of those tensors holds other values. Checked by value, not by torch's in-place version
+    counter: the fused Adam optimizer the recipe uses writes the parameters without counting it."""
+
+    def __init__(self):
+        self._entries: dict = {}
+
+    def get(self, name, sources: tuple[torch.Tensor, ...], make):
+        """The value ``make()`` gave when ``sources`` last held what they hold now, else anew."""
+        entry = self._entries.get(name)
+        if entry is None or not all(torch.equal(seen, now) for seen, now in zip(entry[0], sources)):
+            with torch.no_grad():
+                entry = self._entries[name] = (tuple(t.detach().clone() for t in sources), make())
+        return entry[1]
+
+
+def _scale_constants(head: nn.Module, loc: torch.Tensor):
+    """A state-independent head's scale for ``loc``'s shape, ``2 scale^2`` and ``log scale``."""
+    scale = head(loc)[1]
+    return scale, 2 * scale**2, scale.log()
+
+
+def _plain_layers(net: nn.Module):
+    """The (function, args) of each layer of a :class:`NormalizedMLP` made of ``nn.Linear`` and
+    ``nn.ELU`` with a state-independent head, or None for any other network."""
+    if not (isinstance(net, NormalizedMLP) and isinstance(net.norm, RunningNorm)
+            and isinstance(net.head, (AddStateIndependentNormalScale, FixedNormalScale))
+            and isinstance(net.mlp, nn.Sequential) and not getattr(net.mlp, "_reshape_out", False)):
+        return None
+    layers = []
+    for layer in net.mlp:
+        if type(layer) is nn.Linear:
+            layers.append((nn.functional.linear, (layer.weight, layer.bias)))
+        elif type(layer) is nn.ELU and not layer.inplace:
+            layers.append((nn.functional.elu, (layer.alpha,)))
+        else:
+            return None
+    return layers
 
 
 def make_actor_critic(

@@ -42,7 +42,16 @@ from mol_torchrl.collectors import CurriculumCollector, Rollout
 from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, front_order, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
-from mol_torchrl.envs import BACKENDS, OBSERVATION_DIM, ROBOTS, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robustness
+from mol_torchrl.envs import (
+    BACKENDS,
+    OBSERVATION_DIM,
+    ROBOTS,
+    SCENARIOS,
+    FastResetEnv,
+    QuadrupedConfig,
+    QuadrupedEnv,
+    Robustness,
+)
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_eval_curve, plot_immigrants, plot_population, plot_reward_curve, plot_variant
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
@@ -293,7 +302,7 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
                         episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
                         robot=cfg.robot, robustness=robustness(cfg) if robust else None, nthread=cfg.threads or None)
     reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty, nominal_height=base.nominal_height)
-    env = TransformedEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))
+    env = FastResetEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))  # TorchRL's partial reset, faster
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer
     return env

@@ -158,6 +158,53 @@ def test_collection_policy_is_the_probabilistic_actor(std):
             torch.testing.assert_close(ours[key], theirs[key], atol=0, rtol=0, msg=key)  # bit for bit
 
 
+@pytest.mark.parametrize("std", ["learned", "fixed"])
+def test_collection_constants_follow_norm_updates_optimizer_steps_and_loaded_weights(std):
+    """The policy's cached per-update constants (sqrt(var + eps), the scale, 2 scale^2, log scale) are
+    recomputed after whatever changes what they are made of, and are then what the
+    ProbabilisticActor computes, bit for bit, with the same generator state after."""
+    torch.manual_seed(0)
+    actor, critic, norm = make_actor_critic(Bounded(-1.0, 1.0, shape=(12,)), 45, std=std, init_std=0.4)
+    policy = collection_policy(actor)
+    g = torch.Generator().manual_seed(1)
+    td = TensorDict(observation=torch.randn(6, 45, generator=g), command=torch.rand(6, 3, generator=g) * 2 - 1,
+                    batch_size=[6])
+    loss = make_loss(actor, critic)
+    optim = torch.optim.Adam(loss.parameters(), lr=0.1, fused=True)  # the recipe's optimizer, a large step
+
+    def check():
+        with torch.no_grad(), set_exploration_type(ExplorationType.RANDOM):
+            torch.manual_seed(3)
+            ours = policy(td.clone())
+            after_ours = torch.get_rng_state()
+            torch.manual_seed(3)
+            theirs = actor(td.clone())
+            assert torch.equal(after_ours, torch.get_rng_state())
+        for key in ("action", "loc", "scale", "action_log_prob"):
+            torch.testing.assert_close(ours[key], theirs[key], atol=0, rtol=0, msg=key)
+        return ours
+
+    first = check()
+    norm.update(torch.randn(200, 48, generator=g) * 5 + 2)  # in place: the cached std must follow
+    second = check()
+    assert not torch.equal(first["loc"], second["loc"])
+    batch = TensorDict(observation=torch.randn(32, 45, generator=g), command=torch.rand(32, 3, generator=g),
+                       action=torch.rand(32, 12, generator=g) * 2 - 1, action_log_prob=-torch.rand(32, generator=g),
+                       advantage=torch.randn(32, 1, generator=g), value_target=torch.randn(32, 1, generator=g),
+                       state_value=torch.randn(32, 1, generator=g), batch_size=[32])
+    terms = loss(batch)
+    (terms["loss_objective"] + terms["loss_critic"]).backward()
+    optim.step()  # fused Adam writes the parameters in place: the cached scale must follow
+    third = check()
+    if std == "learned":
+        assert not torch.equal(second["scale"], third["scale"])
+    fresh, _, _ = make_actor_critic(Bounded(-1.0, 1.0, shape=(12,)), 45, std=std, init_std=0.4)
+    actor.load_state_dict(fresh.state_dict())  # a checkpoint restored into the same modules
+    fourth = check()
+    if std == "learned":
+        assert not torch.equal(third["scale"], fourth["scale"])
+
+
 def random_rollout(n=4, steps=7, seed=1):
     """A collected batch's keys, random: 28 samples, so 3 minibatches have two sizes (10 and 8)."""
     g = torch.Generator().manual_seed(seed)

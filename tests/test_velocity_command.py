@@ -103,7 +103,9 @@ def test_commands_are_validated_wherever_they_come_from():
                          ([[float("nan"), 0.0, 0.0], [0.0, 0.0, 0.0]], "NaN")]:
         with pytest.raises(ValueError, match=message):
             env.reset(TensorDict(command=torch.tensor(bad), batch_size=[2]))
-        env.transform.set_source(FixedCommands(torch.tensor(bad)))
+        with pytest.raises(ValueError, match=message):  # fixed commands: checked once, when set
+            env.transform.set_source(FixedCommands(torch.tensor(bad)))
+        env.transform.set_source(lambda n, bad=bad: torch.tensor(bad))  # any other source: at every draw
         with pytest.raises(ValueError, match=message):
             env.reset()
     with pytest.raises(ValueError, match="3 fixed commands cannot cover 2 envs"):

@@ -2,6 +2,7 @@
 configuration, scenarios and model. (The gymnasium env, which adds the task, is in mol_torchrl.task.)"""
 
 from mol_torchrl.envs.config import QuadrupedConfig, Robustness, substeps_for
+from mol_torchrl.envs.fast_reset import FastResetEnv
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
 from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot
@@ -10,6 +11,7 @@ from mol_torchrl.envs.simulator import QuadrupedSim, Simulator, make_simulator
 
 __all__ = [
     "BACKENDS",
+    "FastResetEnv",
     "JOINT_NAMES",
     "LEGS",
     "OBSERVATION_DIM",

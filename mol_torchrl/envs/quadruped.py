@@ -6,6 +6,7 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
+import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Composite, Unbounded
@@ -210,12 +211,33 @@ class QuadrupedEnv(EnvBase):
         action = tensordict.get("action")
         if action.shape != (self.num_envs, 12):
             raise ValueError(f"action has shape {tuple(action.shape)}; expected ({self.num_envs}, 12).")
-        finite = torch.isfinite(action).all(1)
-        if not bool(finite.all()):
-            bad = torch.nonzero(~finite).reshape(-1).tolist()
+        # numpy on the CPU: a few microseconds where torch's isfinite + all + bool cost tens
+        values = action.detach().numpy() if action.device.type == "cpu" else action
+        if not bool(xp(values).isfinite(values).all()):
+            bad = torch.nonzero(~torch.isfinite(action).all(1)).reshape(-1).tolist()
             raise ValueError(f"action holds NaN or inf values in envs {bad}; expected finite values in [-1, 1].")
         unstable = self.sim.step(action)
         return self._output(unstable, terminal=True)
+
+    # ---------------------------------------------------------------- the partial-reset fast path
+    @property
+    def fast_reset_supported(self) -> bool:
+        """Whether :meth:`reset_where` reproduces TorchRL's partial reset (see
+        :class:`~mol_torchrl.envs.FastResetEnv`): on the CPU backend without observation noise,
+        where the rows of the envs not reset are, in a fresh output, the very values of the last
+        step's (their state is untouched; noise would draw anew for them)."""
+        return self.backend == "cpu" and self.config.robustness.observation_noise == 0
+
+    def reset_where(self, mask: np.ndarray) -> TensorDict:
+        """Reset the simulations where ``mask`` [N] (numpy bool) is true; the output of every env
+        (the others' rows as they were), done flags all false."""
+        self.sim.reset(mask)
+        return self._output(None, terminal=False)
+
+    @property
+    def physics_seconds(self) -> float:
+        """Wall time spent inside the physics step since construction (the CPU backend's)."""
+        return self.sim.physics_seconds
 
     def _set_seed(self, seed: int | None) -> None:
         self.sim.set_seed(seed)

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import abc
 import math
+import time
 
 import mujoco
 import numpy as np
@@ -111,6 +112,7 @@ class Simulator(abc.ABC):
         self.substeps = config.substeps
         self._min_up_z = math.cos(math.radians(config.fall_tilt_degrees))
         self.unstable_total = 0  # unstable simulations reset since construction
+        self.physics_seconds = 0.0  # wall time inside the physics step since construction (the CPU backend's)
 
     def _setup_arrays(self) -> None:
         """The model's constants and the per-simulation state, in this backend's namespace."""
@@ -289,11 +291,13 @@ class QuadrupedSim(Simulator):
     def _advance(self, targets: np.ndarray) -> np.ndarray:
         self.ctrl[:, self.model.act_idx] = targets
         before = self._warnings[:, _INSTABILITY, 1].sum(1)
+        tick = time.perf_counter()  # what a step costs above physics is the rest of the loop
         try:
             self.batch.step(nstep=self.substeps, stage=mujoco.mjtStage.mjSTAGE_VEL)
             failed = None
         except SimulationError as err:  # MuJoCo raised in these simulations only
             failed = err.ids
+        self.physics_seconds += time.perf_counter() - tick
         unstable = self._warnings[:, _INSTABILITY, 1].sum(1) != before
         if failed is not None:
             unstable[failed] = True
@@ -304,8 +308,9 @@ class QuadrupedSim(Simulator):
         m, noise = self.model, self.config.reset_noise
         self.batch.reset(ids=ids, keyframe=m.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
         if noise > 0:
-            joints = self.qpos[np.ix_(ids, m.qpos_idx)] + self.rng.uniform(-noise, noise, (ids.size, 12))
-            self.qpos[np.ix_(ids, m.qpos_idx)] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
+            joint_cells = np.ix_(ids, m.qpos_idx)
+            joints = self.qpos[joint_cells] + self.rng.uniform(-noise, noise, (ids.size, 12))
+            self.qpos[joint_cells] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = self.rng.uniform(-noise, noise, (ids.size, self.qvel.shape[1]))
         if self.config.robustness.friction is not None or self.config.robustness.added_mass is not None:
             self._randomize(ids)

@@ -62,6 +62,10 @@ class CommandSpace:
     def _bounds(self, like: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.low.to(like.device, like.dtype), self.high.to(like.device, like.dtype)
 
+    def same_box(self, other: CommandSpace) -> bool:
+        """Whether ``other`` has these very bounds."""
+        return torch.equal(self.low, other.low) and torch.equal(self.high, other.high)
+
     def validate(self, commands: torch.Tensor, tolerance: float = 1e-5) -> torch.Tensor:
         """Return ``commands`` if it is a finite [..., dim] tensor within the bounds; raise otherwise."""
         commands = torch.as_tensor(commands)

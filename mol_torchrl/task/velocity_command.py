@@ -57,7 +57,15 @@ class VelocityCommand(Transform):
     Keyword Args:
         reward: bounds, kind and fall penalty of the tracking reward.
         command_key: where the command goes.
+
+    A source whose commands are known to lie in ``space`` (a tensor or :class:`FixedCommands`,
+    checked once when it is set; :class:`UniformCommands` over the same space) is not checked
+    again at every reset; any other source's draws are.
     """
+
+    # no inverse; its _step writes into the step's output, its _reset only the command and reads
+    # only _reset (FastResetEnv's fast path)
+    fast_path_safe = True
 
     def __init__(
         self,
@@ -69,22 +77,27 @@ class VelocityCommand(Transform):
     ):
         super().__init__(in_keys=[], out_keys=[command_key])
         self.space = space or CommandSpace()
-        self.source = self._as_source(source)
+        self.set_source(source)
         self.reward_config = reward or TrackingRewardConfig(command_scale=tuple(self.space.half_range.tolist()))
         self.command_key = command_key
 
-    def _as_source(self, source) -> CommandSource:
+    def _as_source(self, source) -> tuple[CommandSource, bool]:
+        """The source, and whether its draws are known to lie in the space (checked once here)."""
         if source is None:
-            return UniformCommands(self.space)
+            return UniformCommands(self.space), True
         if isinstance(source, torch.Tensor):
-            return FixedCommands(self.space.validate(source))
+            return FixedCommands(self.space.validate(source)), True
+        if isinstance(source, FixedCommands):
+            self.space.validate(source.commands)
+            return source, True
         if not callable(source):
             raise TypeError(f"source={source!r}: expected a command source (num_envs -> commands) or a tensor.")
-        return source
+        same_space = isinstance(source, UniformCommands) and self.space.same_box(source.space)
+        return source, same_space
 
-    def set_source(self, source: CommandSource | torch.Tensor) -> None:
+    def set_source(self, source: CommandSource | torch.Tensor | None) -> None:
         """Take the commands of the next resets from ``source`` (a generation's population, say)."""
-        self.source = self._as_source(source)
+        self.source, self._source_checked = self._as_source(source)
 
     # ---------------------------------------------------------------- reset / step
     def _reset(self, tensordict: TensorDictBase, tensordict_reset: TensorDictBase) -> TensorDictBase:
@@ -92,7 +105,9 @@ class VelocityCommand(Transform):
         given = tensordict.get(self.command_key, None) if tensordict is not None else None
         if given is None:  # the source's, for every env (TorchRL keeps the ones not being reset)
             drawn = torch.as_tensor(self.source(batch.numel()))
-            command = self.space.validate(drawn).to(tensordict_reset.device or "cpu", torch.float32)
+            if not self._source_checked:
+                drawn = self.space.validate(drawn)
+            command = drawn.to(tensordict_reset.device or "cpu", torch.float32)
         else:
             command = self.space.validate(given).to(torch.float32)
         tensordict_reset.set(self.command_key, command.reshape(*batch, self.space.dim))
@@ -105,8 +120,11 @@ class VelocityCommand(Transform):
         if on_cpu:  # numpy: on [N, 3] arrays an op costs a third of torch's dispatch (the reward is ~30 ops)
             inputs = [tensor.numpy() for tensor in inputs]
         reward = tracking_reward(*inputs[:5], self.reward_config, fell=inputs[5])
-        next_tensordict.set(self.command_key, command)  # never written in place: shared, not copied
-        next_tensordict.set("reward", torch.from_numpy(reward) if on_cpu else reward)
+        reward = torch.from_numpy(reward) if on_cpu else reward
+        # the command, never written in place, is shared, not copied; both have the spec's shape,
+        # dtype and device (the reward is computed from the env's [N, 1] columns): set unchecked
+        for key, value in ((self.command_key, command), ("reward", reward)):
+            next_tensordict._set_str(key, value, inplace=False, validated=True, non_blocking=False)
         return next_tensordict
 
     # ---------------------------------------------------------------- specs

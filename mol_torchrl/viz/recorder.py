@@ -12,6 +12,8 @@ class TrackedStates(Transform):
     """Keeps qpos of envs ``env_ids`` of the base QuadrupedEnv after every step since the last
     :meth:`take` (row t is the state of ``td["next"]`` at step t); cost: one [k, nq] copy per step."""
 
+    fast_path_safe = True  # no inverse; writes nothing, reads nothing from the tensordict (FastResetEnv's fast path)
+
     def __init__(self, env_ids=(0, 1)):
         super().__init__(in_keys=[], out_keys=[])
         self.env_ids = list(env_ids)
