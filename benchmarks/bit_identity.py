@@ -95,7 +95,8 @@ def main() -> None:
         results = dict(zip([(name, m, s) for name, _, m, s in jobs],
                            pool.map(lambda j: train(j[1], j[2], j[3], out / j[0] / f"{j[2]}-{j[3]}"), jobs)))
     failed = False
-    print("| method | scenario | grid distance (this / base) | differing keys | keys on one side only |\n|---|---|---|---|---|")
+    print("| method | scenario | grid distance (this / base) | differing keys | keys on one side only |")
+    print("|---|---|---|---|---|")
     for m, s in cells:
         this, base = results["this", m, s], results["base", m, s]
         differ, one_side = compare(this, base)
