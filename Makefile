@@ -2,16 +2,18 @@
 # installing the CPU build of torch 2.13.0 first so that the project's `torch>=` is already met.
 PYTHON ?= python3
 VENV ?= .venv
+# the exact versions the suite last passed with; `make CONSTRAINTS=` takes the newest pyproject.toml allows
+CONSTRAINTS ?= constraints.txt
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
 .PHONY: train test bench lint clean
 
-$(STAMP): pyproject.toml
+$(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet torch==2.13.0
-	$(PY) -m pip install --quiet -e ".[dev,ray,warp,export]"
+	$(PY) -m pip install --quiet $(if $(CONSTRAINTS),-c $(CONSTRAINTS)) -e ".[dev,ray,warp,export]"
 	touch $(STAMP)
 
 train: $(STAMP)

@@ -3,8 +3,9 @@ scenario), run from both checkouts, metrics.json compared key by key to the last
 
 Each run is ``recipes/ppo_mol.py --preset smoke --seed 0 --threads 1`` of its checkout (its own
 package, by ``PYTHONPATH``), two at a time. Keys that measure the machine, not the training
-(``wall_time_s``, ``time_share``, ``peak_rss_mb``) and keys present in one checkout's metrics only
-(added since) are left out and listed. Exit status 1 if any compared key differs.
+(``wall_time_s``, ``time_share``, ``peak_rss_mb``, ``physics_s``, the provenance) and keys present
+in one checkout's metrics only (added since) are left out and listed. Exit status 1 if any
+compared key differs.
 
     python benchmarks/bit_identity.py --base /path/to/worktree [--methods nsga2 moead adr random]
         [--scenarios nominal limited] [--out runs/bit_identity]
@@ -25,7 +26,8 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-MACHINE_KEYS = ("wall_time_s", "time_share", "peak_rss_mb")
+MACHINE_KEYS = ("wall_time_s", "time_share", "peak_rss_mb", "physics_s", "provenance", "provenance_start",
+                "provenance_resumed")
 # checkpoint files that differ between any two runs of one checkout (checked: this checkout against
 # itself): the manifest's id and time, the logger's run path, and TorchRL's GlobalRNGState's python
 # and numpy generators (its state.json and second tensor), which nothing seeds and training never

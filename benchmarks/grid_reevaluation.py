@@ -45,7 +45,7 @@ ROBUSTNESS = ("friction", "added_mass", "push_every", "push_velocity", "obs_nois
 
 
 def load_policy(run: Path):
-    cfg = ppo_mol.Config(**{**json.loads((run / "config.json").read_text()), "resume": False})
+    cfg = ppo_mol.load_config(run, resume=False)
     env = ppo_mol.make_env(cfg, 125, seed=0)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
@@ -71,7 +71,7 @@ def main() -> None:
         parser.error("--only picks among --perturb-as's options: give --perturb-as RUN too.")
     perturbation = {}
     if args.perturb_as is not None:
-        perturbed = ppo_mol.Config(**{**json.loads((args.perturb_as / "config.json").read_text()), "resume": False})
+        perturbed = ppo_mol.load_config(args.perturb_as, resume=False)
         if not ppo_mol.robustness(perturbed).enabled:
             parser.error(f"--perturb-as {str(args.perturb_as)!r}: that run has no robustness option on.")
         only, pushes = set(args.only or ROBUSTNESS), {"push_every", "push_velocity"}

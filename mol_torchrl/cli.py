@@ -84,16 +84,19 @@ class ConfigCLI:
         presets: preset name -> field values.
         validate: raises :class:`Refusal` (or ``ValueError``) naming a bad value and what was expected.
         changeable_on_resume: fields a resumed run may change.
+        records: keys of config.json that are not fields but records of the run (its provenance):
+            left out when a resumed run reads its config.
         prog, description: for the help text.
     """
 
     def __init__(self, config_class, *, presets: Mapping[str, dict] | None = None,
                  validate: Callable | None = None, changeable_on_resume: Collection[str] = (),
-                 prog: str | None = None, description: str | None = None):
+                 records: Collection[str] = (), prog: str | None = None, description: str | None = None):
         self.config_class = config_class
         self.presets = dict(presets or {})
         self.validate = validate
         self.changeable = set(changeable_on_resume)
+        self.records = set(records)  # config.json keys that record the run (provenance), not settings
         self.hints = typing.get_type_hints(config_class)
         self.fields = {f.name: f for f in dataclasses.fields(config_class)}
         self.parser = _OneLineParser(prog=prog, description=description)
@@ -143,6 +146,7 @@ class ConfigCLI:
             saved = json.loads(saved_path.read_text())
         except (OSError, json.JSONDecodeError) as err:
             refuse(self.parser.prog, f"--resume: {saved_path} is unreadable ({err}).")
+        saved = {k: v for k, v in saved.items() if k not in self.records}
         unknown = sorted(set(saved) - set(self.fields))
         if unknown:
             refuse(self.parser.prog, f"--resume: {saved_path} has fields this version does not know: {unknown}.")

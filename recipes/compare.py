@@ -1,6 +1,7 @@
 """Reproduce the paper's comparison: methods x scenarios x seeds of recipes/ppo_mol.py, locally or
 on a Ray cluster, then tables, Welch t-tests and figures.
 
+    python recipes/compare.py --preset family               # the declared family (benchmarks/protocol.md)
     python recipes/compare.py --preset quick                # the learned comparison (hours on 2 cores)
     python recipes/compare.py --preset quick --seeds 3 4    # more seeds of it
     python recipes/compare.py --preset paper --backend ray --address auto   # ten trials, 45 000 simulations
@@ -36,7 +37,20 @@ from report import write_section  # noqa: E402
 
 METHODS = ("nsga2", "moead", "adr", "random")
 SCENARIOS = ("nominal", "limited", "back", "run")
+# the declared comparison of benchmarks/protocol.md: its cells in stages, each stage's trials
+# ordered by seed index across its cells (a partial queue is a balanced design)
+FAMILY_SCENARIOS = ["limited", "back", "run"]
+FAMILY = [
+    [("random", FAMILY_SCENARIOS, list(range(10))), ("nsga2", FAMILY_SCENARIOS, list(range(10))),
+     ("moead", FAMILY_SCENARIOS, list(range(10))), ("adr+episodes", FAMILY_SCENARIOS, list(range(5))),
+     ("nsga2+magnitude+immigrants50", ["limited", "back"], list(range(100, 110)))],
+    [("random", ["nominal"], list(range(5))), ("nsga2", ["nominal"], list(range(5))),
+     ("moead", ["nominal"], list(range(5)))],
+]
+
 PRESETS = {
+    "family": dict(cells=FAMILY, trial_preset="quick", trial_args="--threads 1", workers=2,
+                   out="benchmarks/results/family", section="family"),
     # the comparison where policies learn: every method and scenario at the quick preset's 20 000
     # simulations (measured: every method walks there on nominal), limited and back first, two
     # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
@@ -135,20 +149,32 @@ def main(argv=None) -> list[dict]:
     out = Path(args.out or preset.get("out", "runs/compare"))
     out = out if out.is_absolute() or args.out else ROOT / out
     jobs = []
+
+    def add(method: str, scenario: str, seed: int, variant: str = "", variant_args: str = "") -> None:
+        label = method if not variant else f"{method}:{variant}"
+        name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
+        trial = out / "trials" / name
+        trial.parent.mkdir(parents=True, exist_ok=True)
+        command = trial_command(trial, method, scenario, seed, trial_preset, f"{trial_args} {variant_args}")
+        jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
+
+    if "cells" in preset:  # a declared design: stage by stage, seed index by seed index across the cells
+        for stage in preset["cells"]:
+            cells = [(m, sc, list(seed_list)) for m, scs, seed_list in stage for sc in scs
+                     if (args.methods is None or m in args.methods)
+                     and (args.scenarios is None or sc in args.scenarios)]
+            for index in range(max((len(seed_list) for _, _, seed_list in cells), default=0)):
+                for method, scenario, seed_list in cells:
+                    if index < len(seed_list) and (args.seeds is None or seed_list[index] in args.seeds):
+                        add(method, scenario, seed_list[index])
     first = [sc for sc in preset.get("first", []) if sc in scenarios]
     stages = [first, [sc for sc in scenarios if sc not in first]] if first else [scenarios]
-    for stage in stages:  # the preset's first scenarios for every seed, then the rest
+    for stage in stages if "cells" not in preset else []:  # the preset's first scenarios for every seed, then the rest
         for variant, variant_args in variants.items():  # seed-major: a run cut short still covers every method
             for seed in seeds:
                 for scenario in stage:
                     for method in methods:
-                        label = method if not variant else f"{method}:{variant}"
-                        name = f"{method}-{scenario}-seed{seed}" + (f"-{variant}" if variant else "")
-                        trial = out / "trials" / name
-                        trial.parent.mkdir(parents=True, exist_ok=True)
-                        command = trial_command(trial, method, scenario, seed, trial_preset,
-                                                f"{trial_args} {variant_args}")
-                        jobs.append(({"method": label, "scenario": scenario, "seed": seed}, str(trial), command))
+                        add(method, scenario, seed, variant, variant_args)
     title = f"Comparison {args.preset or ''}".strip()
     if args.report_only:
         trials = finished_trials(jobs)

@@ -14,7 +14,6 @@ sensors the observation reads). ``recipes/sim2sim_example.py`` drives it in a pl
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -51,9 +50,8 @@ def main(argv=None) -> dict:
     args = parser.parse_args(argv)
 
     run, path = resolve(parser, args.checkpoint)
-    config = json.loads((run / "config.json").read_text())
     # the model runs on the CPU whatever trained it; the env here only describes the robot (one simulation)
-    cfg = ppo_mol.Config(**{**config, "rerun": "off", "resume": False, "device": "cpu", "backend": "cpu"})
+    cfg = ppo_mol.load_config(run, rerun="off", resume=False, device="cpu", backend="cpu")
     env = ppo_mol.make_env(cfg, 1, seed=0)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(path, components=["policy"])

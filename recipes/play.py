@@ -17,7 +17,6 @@ if "DISPLAY" not in os.environ:  # MuJoCo picks its GL backend when first import
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
@@ -86,8 +85,7 @@ def main(argv=None) -> None:
         if latest is None:
             parser.error(f"--checkpoint {args.checkpoint!r}: the run holds no checkpoint yet.")
         path = latest
-    config = json.loads((run / "config.json").read_text())
-    cfg = ppo_mol.Config(**{**config, "rerun": args.rerun, "resume": False})
+    cfg = ppo_mol.load_config(run, rerun=args.rerun, resume=False)
     commands = torch.tensor(SWEEP if args.sweep else (args.command or [[0.5, 0.0, 0.0]]), dtype=torch.float32)
     env = ppo_mol.make_env(cfg, len(commands), seed=0, tracked=tuple(range(len(commands))))
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)

@@ -40,7 +40,7 @@ from tqdm import tqdm
 from mol_torchrl.cli import ConfigCLI, Refusal, refuse
 from mol_torchrl.collectors import CurriculumCollector, Rollout
 from mol_torchrl.curriculum import CURRICULA, VARIANTS, Curriculum, Schedule, front_order, parse_curriculum
-from mol_torchrl.curriculum.variants import variant_options
+from mol_torchrl.curriculum.variants import ADR_VARIANTS, variant_options
 from mol_torchrl.diagnostics import generation_diagnostics
 from mol_torchrl.envs import (
     BACKENDS,
@@ -55,6 +55,7 @@ from mol_torchrl.envs import (
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.plots import plot_eval_curve, plot_immigrants, plot_population, plot_reward_curve, plot_variant
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
+from mol_torchrl.provenance import provenance
 from mol_torchrl.task import REWARD_TERMS, CommandSpace, TrackingRewardConfig, VelocityCommand, batch_reward_terms
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 
@@ -63,7 +64,7 @@ from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode
 class Config:
     """Every setting of a run; ``python recipes/ppo_mol.py --help`` lists them as flags."""
 
-    curriculum: str = "nsga2"  # nsga2 | moead | adr | random; MOL variants: nsga2+magnitude, moead+immigrants, ...
+    curriculum: str = "nsga2"  # nsga2 | moead | adr | random; MOL variants: nsga2+magnitude, ...; adr+episodes
     scenario: str = "nominal"  # nominal | limited | back | run
     robot: str = "quadruped"  # quadruped | go2 (Menagerie's Unitree Go2) | the path of a 12-DoF MJCF
     seed: int = 0
@@ -96,6 +97,7 @@ class Config:
     max_grad_norm: float = 1.0
     compile: bool = True  # torch.compile the PPO minibatch step (about 30 s once; then 1.6x faster here)
     eval_every: int = 5  # generations between evaluations of the deterministic policy on the grid (0: never)
+    eval_draws: int = 5  # reset-noise draws of the final evaluation (draw k seeded 10 000 + 1 000 k + seed)
     device: str = "cpu"  # where tensors live: networks, curriculum, transform (and the physics with warp)
     backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
     # sim-to-real robustness (not the paper's; off by default; the training env only, evaluation stays nominal)
@@ -114,7 +116,7 @@ class Config:
 
 PRESETS = {
     "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
-                  updates_per_rollout=1, minibatches=2, lr_drop_at=32, compile=False, eval_every=1),
+                  updates_per_rollout=1, minibatches=2, lr_drop_at=32, compile=False, eval_every=1, eval_draws=1),
     "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
     "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
 }
@@ -123,7 +125,9 @@ PRESETS = {
 # the loggers of TorchRL's get_logger the recipe offers, and the package each needs
 LOGGERS = {"csv": "torchrl", "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
 # fields a resumed run may change: its budget (to extend it), the viewer, where it is
-CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out")
+CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out", "eval_draws")
+RECORDS = ("provenance", "resumed")  # config.json's records of where the run ran (and each resume)
+SCHEMA_VERSION = 2  # of metrics.json: 2 adds the evaluation draws and the provenance
 
 
 def _finite(x) -> bool:
@@ -151,7 +155,8 @@ def validate(cfg: Config) -> None:
     unit = lambda x: _finite(x) and 0 < x <= 1  # noqa: E731
     checks = [
         ("curriculum", _parses(parse_curriculum, cfg.curriculum),
-         f"one of {sorted(CURRICULA)}, nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}"),
+         f"one of {sorted(CURRICULA)}, nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}, "
+         f"adr with +{'/+'.join(ADR_VARIANTS)}"),
         ("scenario", cfg.scenario in SCENARIOS, f"one of {sorted(SCENARIOS)}"),
         ("seed", cfg.seed >= 0, "a non-negative integer (numpy's generators take no negative seed)"),
         ("total_simulations", cfg.total_simulations > 0, "a positive budget"),
@@ -180,6 +185,7 @@ def validate(cfg: Config) -> None:
         ("fall_penalty", _finite(cfg.fall_penalty) and cfg.fall_penalty >= 0, "a finite number >= 0"),
         ("max_grad_norm", positive(cfg.max_grad_norm), "a finite number > 0"),
         ("eval_every", cfg.eval_every >= 0, ">= 0 (0: no evaluation during training)"),
+        ("eval_draws", cfg.eval_draws >= 1, ">= 1 (reset-noise draws of the final evaluation)"),
         ("threads", cfg.threads >= 0, ">= 0 (0: all cores)"),
         ("backend", cfg.backend in BACKENDS, f"one of {list(BACKENDS)}"),
         ("robot", cfg.robot in ROBOTS or Path(cfg.robot).is_file(), f"one of {sorted(ROBOTS)} or an MJCF file"),
@@ -235,7 +241,7 @@ def schedules(cfg: Config) -> dict[str, Schedule]:
 
 
 CLI = ConfigCLI(Config, presets=PRESETS, validate=validate, changeable_on_resume=CHANGEABLE_ON_RESUME,
-                prog="ppo_mol.py", description=__doc__.split("\n")[0])
+                records=RECORDS, prog="ppo_mol.py", description=__doc__.split("\n")[0])
 
 
 def parse_config(argv: list[str] | None = None) -> Config:
@@ -313,7 +319,7 @@ def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
     variant of one of them (``nsga2+magnitude``: see mol_torchrl.curriculum.variants)."""
     name, variants = parse_curriculum(cfg.curriculum)
     options = schedules(cfg) if name in ("nsga2", "moead") else {}
-    options.update(variant_options(variants, space))
+    options.update(variant_options(variants, space, name))
     return CURRICULA[name](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **options)
 
 
@@ -442,17 +448,39 @@ def log_to_viewer(stream, env, curriculum, rollout, row, simulations, step) -> N
                         env_ids=ids, foot_geoms=env.base_env.quadruped.foot_geom_ids, simulations=simulations)
 
 
+def eval_draw_seed(seed: int, draw: int) -> int:
+    """The reset-noise seed of evaluation draw ``draw`` of run seed ``seed``: draw 0 is the one every
+    earlier run of the recipe used (10 000 + seed); no two (seed < 1 000, draw) pairs share one,
+    nor any with the evaluation curve's env (20 000 + seed) for draws below 10."""
+    return 10_000 + 1_000 * draw + seed
+
+
 def final_metrics(run: Run, timer: Timer) -> dict:
-    """The final policy on the grid and on the final population (fresh eval env, the seed every
-    earlier run of the recipe used), written with the curves to metrics.json and the PNGs."""
+    """The final policy on the grid and on the final population, on ``eval_draws`` reset-noise
+    draws (a fresh eval env each; draw 0 gives the single-draw figures earlier runs reported),
+    written with the curves and the run's provenance to metrics.json, and the PNGs."""
     cfg, out, space = run.cfg, run.out, run.space
-    eval_env = make_env(cfg, len(command_grid(space)), seed=10_000 + cfg.seed)
-    grid = evaluate(run.policy, eval_env, command_grid(space))
     population = run.curriculum.population()
-    pop_eval = evaluate(run.policy, eval_env, population["command"])
+    draws, eval_physics = [], []
+    for draw in range(cfg.eval_draws):
+        eval_env = make_env(cfg, len(command_grid(space)), seed=eval_draw_seed(cfg.seed, draw))
+        grid_k = evaluate(run.policy, eval_env, command_grid(space))
+        draws.append((grid_k, evaluate(run.policy, eval_env, population["command"])))
+        eval_physics.append(eval_env.base_env.physics_seconds)
+    grid, pop_eval = draws[0]
     history = run.progress.history
     rewards = [row["mean_reward"] for row in history]
+    grid_draws = [float(g["distance"].mean()) for g, _ in draws]
+    population_draws = [float(p["distance"].mean()) for _, p in draws]
     metrics = {
+        "schema_version": SCHEMA_VERSION,
+        # the primary figure of a comparison: the mean over the draws (each draw's kept below)
+        "grid_mean_distance_over_draws": sum(grid_draws) / len(grid_draws),
+        "population_mean_distance_over_draws": sum(population_draws) / len(population_draws),
+        "grid_mean_distance_draws": grid_draws,
+        "population_mean_distance_draws": population_draws,
+        "grid_falls_draws": [int(g["fell"].sum()) for g, _ in draws],
+        "eval_draw_seeds": [eval_draw_seed(cfg.seed, k) for k in range(cfg.eval_draws)],
         "grid_mean_distance": float(grid["distance"].mean()),
         "standing_still_distance": float(command_grid(space).norm(dim=-1).mean()),
         "population_mean_distance": float(pop_eval["distance"].mean()),
@@ -469,8 +497,15 @@ def final_metrics(run: Run, timer: Timer) -> dict:
         "simulations": run.progress.rollouts * run.curriculum.population_size,
         "wall_time_s": time.perf_counter() - timer.start,
         "time_share": timer.shares(),
+        # seconds inside MuJoCo's step (this process's; the training env and the evaluation envs'):
+        # what of the wall time is physics
+        "physics_s": {"training": run.env.base_env.physics_seconds,
+                      "evaluation": run.eval_env.base_env.physics_seconds + sum(eval_physics)},
         "unstable_resets": run.env.base_env.unstable_total,
         "peak_rss_mb": peak_rss_mb(),  # this process's (a resumed run: since its resume)
+        "provenance": provenance(),  # the process that finished the run
+        "provenance_start": run_records(out).get("provenance"),  # the one that started it (config.json)
+        "provenance_resumed": run_records(out).get("resumed", []),
     }
     write_atomically(out / "metrics.json", json.dumps(metrics, indent=2))  # its presence means "finished"
     title = f"{cfg.curriculum} / {cfg.scenario}"
@@ -535,14 +570,35 @@ def has_checkpoint(out: Path) -> bool:
     return CheckpointRotation(Path(out) / "checkpoints", keep_last=2).latest() is not None
 
 
+def load_config(run_dir: Path, **changes) -> Config:
+    """The config a run directory's config.json holds (its records left out), with ``changes``."""
+    saved = json.loads((Path(run_dir) / "config.json").read_text())
+    return Config(**{**{k: v for k, v in saved.items() if k not in RECORDS}, **changes})
+
+
+def run_records(out: Path) -> dict:
+    """The records config.json keeps beside the settings (``RECORDS``), or none."""
+    try:
+        saved = json.loads((Path(out) / "config.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return {}
+    return {k: saved[k] for k in RECORDS if k in saved}
+
+
 def prepare_out(cfg: Config) -> Path:
-    """The run directory, created, with config.json: after every check, before any training."""
+    """The run directory, created, with config.json (the settings, and the provenance of the
+    process that started the run and of each that resumed it): after every check, before any
+    training."""
     out = Path(cfg.out)
     if not cfg.resume and has_checkpoint(out):
         refuse("ppo_mol.py", f"{out} already holds a run; pass --resume to continue it or choose another --out.")
+    records = run_records(out) if cfg.resume else {}
+    here = provenance()
+    records = {"provenance": records.get("provenance", here),
+               "resumed": [*records.get("resumed", []), here] if cfg.resume else []}
     try:
         out.mkdir(parents=True, exist_ok=True)
-        write_atomically(out / "config.json", json.dumps(dataclasses.asdict(cfg), indent=2))
+        write_atomically(out / "config.json", json.dumps({**dataclasses.asdict(cfg), **records}, indent=2))
     except OSError as err:
         refuse("ppo_mol.py", f"--out {cfg.out!r}: cannot write there ({err.strerror or err}).")
     return out

@@ -349,6 +349,70 @@ def test_adr_bounds_follow_the_rule_by_hand():
     assert events == {"widen", "widen, capped at the space", "narrow", "narrow, capped at the initial range", "hold"}
 
 
+def test_adr_episodes_counts_every_rollout_by_hand():
+    """adr+episodes: each boundary command adds its R per-rollout results to its bound's buffer, in
+    rollout order; a full buffer decides mid-command and the rest go to the emptied buffer; bounds
+    follow the hand model."""
+    m, delta, t_low, t_high, half, n, rollouts = 4, 0.05, 0.6, 1.2, 0.1, 12, 3  # eighths / 4: exact means
+    c = ADRCurriculum(CommandSpace(), n, buffer_size=m, delta=delta, t_low=t_low, t_high=t_high,
+                      initial_half_width=half, per_rollout=True, seed=0)
+    assert c.rollout_results
+    low, high = [-half] * 3, [half] * 3
+    buffers = {(k, s): [] for k in range(3) for s in (0, 1)}
+    g = torch.Generator().manual_seed(2)
+    moves, peak = 0, 0.0
+    for generation in range(40):
+        pop = c.ask()
+        dims, sides = pop["boundary_dim"].tolist(), pop["boundary_side"].tolist()
+        lo, hi = (10, 17) if generation < 25 else (0, 5)  # eighths: good, then bad
+        results = torch.randint(lo, hi, (n, rollouts), generator=g) / 8
+        pop["rollout_positive"], pop["positive"] = results, results[:, -1]
+        pop["objectives"] = torch.zeros(n, 4)
+        c.tell(pop)
+        for i, (k, s) in enumerate(zip(dims, sides)):
+            if k < 0:
+                continue
+            for r in results[i].tolist():
+                buffers[k, s].append(r)
+                if len(buffers[k, s]) == m:
+                    mean = sum(buffers[k, s]) / m
+                    buffers[k, s] = []
+                    bounds, outwards = (high, 1.0) if s == 1 else (low, -1.0)
+                    before = bounds[k]
+                    if mean >= t_high:
+                        bounds[k] = outwards * min(abs(bounds[k] + outwards * delta), 1.0)
+                    elif mean <= t_low:
+                        bounds[k] = outwards * max(abs(bounds[k] - outwards * delta), half)
+                    moves += bounds[k] != before
+        assert c.high.tolist() == pytest.approx(high, abs=1e-6), generation
+        assert c.low.tolist() == pytest.approx(low, abs=1e-6), generation
+        assert c.counts.tolist() == [[len(buffers[k, s]) for s in (0, 1)] for k in range(3)], generation
+        peak = max(peak, *high)
+    assert moves > 20 and peak > 0.5  # it does move within a few dozen generations
+    with pytest.raises(ValueError, match="rollout_positive"):
+        pop = c.ask()
+        pop["positive"], pop["objectives"] = torch.ones(n), torch.zeros(n, 4)
+        c.tell(pop)
+
+
+def test_adr_episodes_is_a_named_variant_with_its_arithmetic():
+    from mol_torchrl.curriculum.variants import ADR_VARIANTS, parse_curriculum, variant_options
+
+    assert parse_curriculum("adr+episodes") == ("adr", ["episodes"])
+    with pytest.raises(ValueError, match="ADR takes at most one variant"):
+        parse_curriculum("adr+magnitude")
+    options = variant_options(["episodes"], CommandSpace(), "adr")
+    c = ADRCurriculum(CommandSpace(), 50, seed=0, **options)
+    assert options == ADR_VARIANTS["episodes"] and c.buffer_size == 50 and c.delta == 0.05
+    assert (c.t_low, c.t_high, c.p_b) == (0.6, 1.2, 0.5)  # the paper's ADR's thresholds and p_b
+    # the docstring's arithmetic: 25 results a bound a generation, 18 widenings to the edge in 36 generations
+    per_generation = 50 * c.p_b / (2 * 3) * 6
+    assert per_generation == pytest.approx(25.0)
+    widenings = round((1.0 - 0.1) / c.delta)
+    assert widenings == 18 and widenings * c.buffer_size / per_generation == pytest.approx(36.0)
+    assert not ADRCurriculum(CommandSpace(), 50, seed=0).rollout_results  # the paper's ADR: one per generation
+
+
 def population_with_fronts(name):
     """Random or ADR after 5 generations told integer-rounded objectives that fall into many fronts."""
     c = CURRICULA[name](CommandSpace(), 20, seed=0)

@@ -39,7 +39,7 @@ def run(tmp_path_factory):
 
 def trained(run: Path, num_envs: int, seed: int):
     """The run's env and its trained actor's deterministic collection path."""
-    cfg = ppo_mol.Config(**{**json.loads((run / "config.json").read_text()), "resume": False})
+    cfg = ppo_mol.load_config(run, resume=False)
     env = ppo_mol.make_env(cfg, num_envs, seed=seed)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])

@@ -45,6 +45,38 @@ def test_smoke_writes_every_output(tmp_path):
     assert config["preset"] == "smoke" and config["control_period"] == 0.02
 
 
+def test_the_final_evaluation_keeps_each_draw_and_the_record_its_provenance(tmp_path):
+    """K reset-noise draws, each kept: draw 0 is the single draw earlier runs reported (the same
+    number), the others differ; config.json and metrics.json record where the run ran, and a
+    resume adds its own record without losing the first."""
+    from mol_torchrl.provenance import provenance
+
+    here = provenance()
+    metrics = short_smoke(tmp_path, "--eval-draws", "3", "--total-simulations", "32")
+    draws = metrics["grid_mean_distance_draws"]
+    assert metrics["schema_version"] == 2 and len(draws) == 3 and len(metrics["grid_falls_draws"]) == 3
+    assert draws[0] == metrics["grid_mean_distance"] and len(set(draws)) == 3
+    assert metrics["grid_mean_distance_over_draws"] == pytest.approx(sum(draws) / 3)
+    assert metrics["population_mean_distance_draws"][0] == metrics["population_mean_distance"]
+    assert metrics["eval_draw_seeds"] == [10_000, 11_000, 12_000]
+    assert metrics["physics_s"]["training"] > 0 and metrics["physics_s"]["evaluation"] > 0
+    config = json.loads((tmp_path / "config.json").read_text())
+    for record in (config["provenance"], metrics["provenance"], metrics["provenance_start"]):
+        assert record["commit"] == here["commit"] and record["cores"] == here["cores"]
+        assert record["versions"]["torchrl"].startswith("0.14") and record["cpu_model"]
+    assert config["resumed"] == [] and metrics["provenance_resumed"] == []
+    resumed = ppo_mol.main(["--out", str(tmp_path), "--resume", "--total-simulations", "48"])
+    config = json.loads((tmp_path / "config.json").read_text())
+    assert len(config["resumed"]) == 1 and config["provenance"] == metrics["provenance_start"]
+    assert resumed["provenance_resumed"] == config["resumed"]
+
+
+def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
+    metrics = short_smoke(tmp_path, "--curriculum", "adr+episodes")
+    assert metrics["simulations"] >= 48
+    assert "curriculum/adr_high_vx" in metrics["curriculum_curve"][-1]
+
+
 @pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random", "nsga2+magnitude+immigrants",
                                         "moead+progress"])
 def test_smoke_every_curriculum(tmp_path, curriculum):

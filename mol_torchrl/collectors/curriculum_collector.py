@@ -67,6 +67,14 @@ def rollout_fitness(
             "invalid": invalid}
 
 
+def rollout_positive(batch: TensorDictBase, reward: TrackingRewardConfig) -> torch.Tensor:
+    """Per env of a [n, T] batch, the mean positive reward (0 where it is not finite), as
+    :func:`rollout_fitness` measures it: a curriculum that counts rollouts (``rollout_results``)
+    gets this for each rollout of a generation."""
+    positive = positive_reward(batch["command"], batch["next", "velocity"], reward).mean(-2).squeeze(-1)
+    return torch.where(torch.isfinite(positive), positive, torch.zeros_like(positive))
+
+
 class CurriculumCollector:
     """Drives a TorchRL Collector generation by generation from a curriculum.
 
@@ -125,6 +133,7 @@ class CurriculumCollector:
         self.rollouts_done = start_rollout
         self.curriculum_seconds = 0.0  # time in ask/tell and fitness during the last iteration
         self.invalid_fitness = 0  # commands whose measurement was not finite, scored as achieving nothing
+        self._rollout_positive: list[torch.Tensor] = []  # this generation's, for a curriculum that counts rollouts
         steps = env.base_env.episode_steps
         collector_kwargs.setdefault("track_traj_ids", False)  # nothing reads them; a copy per step saved
         self.collector = Collector(
@@ -149,11 +158,18 @@ class CurriculumCollector:
             self.rollouts_done += 1
             fitness = None
             generation = self.curriculum.generation
+            if index == 0:
+                self._rollout_positive = []
+            if self.curriculum.rollout_results and index < self.rollouts_per_generation - 1:
+                self._rollout_positive.append(rollout_positive(batch.reshape(population.shape[0], -1),
+                                                               self.task.reward_config))
             if index == self.rollouts_per_generation - 1:
                 measured = rollout_fitness(batch.reshape(population.shape[0], -1), self.objective_space,
                                            self.task.reward_config)
                 self.invalid_fitness += int(measured["invalid"].sum())
                 fitness = population.clone().update(measured)
+                if self.curriculum.rollout_results:  # each rollout's, in order (those since a resume)
+                    fitness.set("rollout_positive", torch.stack([*self._rollout_positive, measured["positive"]], -1))
                 self.curriculum.tell(fitness)
             self.curriculum_seconds = (asked - tick) + (time.perf_counter() - collected)
             yield Rollout(batch, generation, index, population, fitness)

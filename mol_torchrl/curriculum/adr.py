@@ -13,6 +13,18 @@ bound decides every ``2 d m / (n p_b)`` generations, 58 at the paper's n = 50, d
 
 Like Random, ADR keeps an archive of every command told, from which NSGA-II survival picks the
 population reported by ``population()``.
+
+**``adr+episodes``** (not the paper's ADR: a baseline given the means to move at the budgets used
+here). The paper's counting and m make a bound decide about once in a 20 000-simulation run, so
+its box never passes 0.12 and it is a standing-still baseline. OpenAI et al. count episodes: here
+a result is one told command's mean positive reward over *each* rollout of its generation
+(``per_rollout``: R results per boundary command, the collector's ``rollout_positive``), with
+m = 50 and delta = 0.05 (the thresholds stay the paper's ADR's, 0.6 and 1.2). The arithmetic, at
+n = 50, p_b = 0.5, d = 3, R = 6: a bound gets n p_b / (2 d) = 4.17 boundary commands a generation,
+so 25 results; it decides every m / 25 = 2 generations. From the initial half-width 0.1 to the
+space's edge at 1.0 is 0.9 / delta = 18 widenings, 36 generations if every decision widens: 54%
+of the quick preset's 66 told generations, leaving room for held or narrowed decisions, while a
+decision still averages 50 results (12 commands, each over 6 rollouts).
 """
 
 from __future__ import annotations
@@ -39,6 +51,9 @@ class ADRCurriculum(Curriculum):
         initial_half_width: half-width of the initial ranges around the space's center, per
             dimension or one for all (in command units).
         performance_key: the told entry that measures performance.
+        per_rollout: one result per boundary command per rollout of its generation (the told
+            ``rollout_<performance_key>`` [n, R], which the curriculum collector provides when a
+            curriculum's ``rollout_results`` is true) instead of one per generation.
 
     Examples:
         >>> from mol_torchrl.curriculum import ADRCurriculum
@@ -61,6 +76,7 @@ class ADRCurriculum(Curriculum):
         t_high: float = 1.2,
         initial_half_width: float | Sequence[float] = 0.1,
         performance_key: str = "positive",
+        per_rollout: bool = False,
         seed: int | None = None,
         device: torch.device | str = "cpu",
     ):
@@ -76,6 +92,7 @@ class ADRCurriculum(Curriculum):
             raise ValueError(f"initial_half_width={initial_half_width}: expected >= 0.")
         self.p_b, self.delta, self.buffer_size, self.t_low, self.t_high = p_b, delta, buffer_size, t_low, t_high
         self.performance_key = performance_key
+        self.per_rollout = self.rollout_results = per_rollout  # the collector then tells each rollout's results
         center = self.space.center
         self.initial_low = torch.maximum(center - half, self.space.low)
         self.initial_high = torch.minimum(center + half, self.space.high)
@@ -108,15 +125,21 @@ class ADRCurriculum(Curriculum):
         self.archive.add(told)
         if self.performance_key not in told.keys():
             raise ValueError(f"ADR's tell() needs {self.performance_key!r} [n], the performance of each command.")
-        performance = told[self.performance_key].reshape(-1).float().cpu()
+        key = f"rollout_{self.performance_key}" if self.per_rollout else self.performance_key
+        if key not in told.keys():
+            raise ValueError(f"ADR (per_rollout={self.per_rollout}) needs {key!r}, each command's performance"
+                             f"{' in each rollout [n, R]' if self.per_rollout else ' [n]'}.")
+        n = told.shape[0]
+        performance = told[key].reshape(n, -1).float().cpu()  # [n, results per command]
         dims, sides = told["boundary_dim"].cpu(), told["boundary_side"].cpu()
         for i in (dims >= 0).nonzero().flatten().tolist():
             k, s = int(dims[i]), int(sides[i])
-            self.buffers[k, s, self.counts[k, s]] = performance[i]
-            self.counts[k, s] += 1
-            if self.counts[k, s] == self.buffer_size:
-                self._update_bound(k, s, float(self.buffers[k, s].mean()))
-                self.counts[k, s] = 0
+            for result in performance[i].tolist():  # in rollout order
+                self.buffers[k, s, self.counts[k, s]] = result
+                self.counts[k, s] += 1
+                if self.counts[k, s] == self.buffer_size:
+                    self._update_bound(k, s, float(self.buffers[k, s].mean()))
+                    self.counts[k, s] = 0
 
     def _update_bound(self, k: int, side: int, mean: float) -> None:
         self.decided_mean[k, side] = mean

@@ -45,6 +45,10 @@ class Curriculum(abc.ABC):
             result replaces the objectives the algorithm selects on. None: the paper's.
     """
 
+    # whether tell() wants each rollout's per-command results too (``rollout_positive`` [n, R]):
+    # the curriculum collector measures them only for a curriculum that says so
+    rollout_results: bool = False
+
     def __init__(
         self,
         space: CommandSpace | None = None,

@@ -55,6 +55,10 @@ population for asking for faster or harder commands. Each variant below changes 
   Omni-optimizer's finite 10 where NSGA-II's get infinity; the tournaments compare alike.
 
 Variants compose by name: ``nsga2+magnitude+immigrants`` (see :func:`parse_curriculum`).
+
+ADR has one named variant, a baseline rather than a MOL idea: ``adr+episodes``, which counts one
+result per boundary command per rollout with a buffer and step that let its bounds move at the
+budgets used here (:mod:`~mol_torchrl.curriculum.adr` gives the arithmetic).
 """
 
 from __future__ import annotations
@@ -159,6 +163,8 @@ FITNESS = {"magnitude": MagnitudeFitness, "progress": LearningProgress, "learnab
 OFFSPRING = {"immigrants": 0.25, "immigrants50": 0.5}  # the share of each generation's commands drawn uniformly
 SURVIVAL = ("spread",)  # NSGA-II's survival; MOEA/D has none to change
 VARIANTS = (*FITNESS, *OFFSPRING, *SURVIVAL)
+# ADR's variants: its keyword arguments (the paper's thresholds kept; see curriculum/adr.py)
+ADR_VARIANTS = {"episodes": dict(per_rollout=True, buffer_size=50, delta=0.05)}
 
 
 def parse_curriculum(label: str) -> tuple[str, list[str]]:
@@ -168,6 +174,10 @@ def parse_curriculum(label: str) -> tuple[str, list[str]]:
     name, *variants = label.split("+")
     if name not in CURRICULA:
         raise ValueError(f"curriculum {label!r}: {name!r} is not one of {sorted(CURRICULA)}.")
+    if name == "adr":
+        if len(variants) > 1 or any(v not in ADR_VARIANTS for v in variants):
+            raise ValueError(f"curriculum {label!r}: ADR takes at most one variant of {list(ADR_VARIANTS)}.")
+        return name, variants
     for variant in variants:
         if variant not in VARIANTS:
             raise ValueError(f"curriculum {label!r}: unknown variant {variant!r}; expected one of {list(VARIANTS)}.")
@@ -184,8 +194,10 @@ def parse_curriculum(label: str) -> tuple[str, list[str]]:
     return name, variants
 
 
-def variant_options(variants: list[str], space: CommandSpace) -> dict:
-    """The curriculum keyword arguments that switch ``variants`` on."""
+def variant_options(variants: list[str], space: CommandSpace, name: str = "nsga2") -> dict:
+    """The keyword arguments of curriculum ``name`` that switch ``variants`` on."""
+    if name == "adr":
+        return {k: v for variant in variants for k, v in ADR_VARIANTS[variant].items()}
     options = {}
     for variant in variants:
         if variant in FITNESS:

@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# The declared comparison's queue (benchmarks/protocol.md), run from a worktree at the frozen
+# commit, writing its trials into this checkout (where they are committed as they finish):
+#
+#   git worktree add /work/family "$(git log --diff-filter=A --format=%H -- benchmarks/protocol.md)"
+#   nohup benchmarks/run_family.sh /work/family "$PWD" >> runs/family.log 2>&1 &
+#
+# Rerun it after a stop: finished trials are skipped, checkpointed ones resume. First the two
+# exploratory adr+episodes runs on seed 50 (do its bounds move?), then the family, stage by stage,
+# seed index by seed index across its cells; two trials at a time, one MuJoCo thread each.
+set -euo pipefail
+frozen=$(cd "$1" && pwd)
+main=$(cd "$2" && pwd)
+python=${PYTHON:-$main/.venv/bin/python}
+cd "$frozen"
+if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
+  echo "$frozen has changes to tracked files: the trials would not be the frozen commit's" >&2
+  exit 1
+fi
+export PYTHONPATH=$frozen  # the frozen commit's package, whatever the venv has installed
+"$python" recipes/compare.py --methods adr+episodes --scenarios nominal limited --seeds 50 --trial-preset quick \
+  --trial-args "--threads 1" --workers 2 --out "$main/benchmarks/results/adr-episodes-seed50" --no-section \
+  || echo "the seed-50 runs' report failed; their trials are what matters: going on"
+"$python" recipes/compare.py --preset family --out "$main/benchmarks/results/family" --no-section
