@@ -86,23 +86,60 @@ def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path):
         assert resumed[key] == reference[key], key
 
 
+def _train_in_child(argv: list[str], log: str) -> None:
+    """A forked child's whole life: the recipe's main on ``argv``, its output to ``log``."""
+    fd = os.open(log, os.O_WRONLY | os.O_CREAT | os.O_APPEND)
+    os.dup2(fd, 1)
+    os.dup2(fd, 2)
+    ppo_mol.main(argv)
+
+
 def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
-    """SIGKILL at random moments of a run's life (imports, training, checkpoint writes, the final
+    """SIGKILL at random moments of a run's life (startup, training, checkpoint writes, the final
     evaluation), then the same command again, resuming whenever a complete checkpoint exists: the
-    final metrics equal an uninterrupted run's. Kill times are drawn around the time an
-    uninterrupted run takes to write its first checkpoint (startup and a generation), so that they
-    land before, during and after checkpoint writes whatever this machine's speed, and most
-    attempts end killed before the run could finish; every other kill waits for a checkpoint to
-    exist first (a loaded machine, slower than the reference's, would otherwise kill every attempt
-    before its first checkpoint)."""
+    final metrics equal an uninterrupted run's. Each attempt is a child forked from a forkserver
+    that has imported torch, TorchRL, MuJoCo and the recipe once (a fresh interpreter per attempt
+    paid those imports twenty times, and a kill during them writes nothing): the child runs the
+    recipe's ``main`` from its first line, as the command would. Kill times are drawn around the
+    time an uninterrupted run takes to write its first checkpoint (startup and a generation), so
+    that they land before, during and after checkpoint writes whatever this machine's speed, and
+    most attempts end killed before the run could finish; every other kill waits for a checkpoint
+    to exist first (a loaded machine, slower than the reference's, would otherwise kill every
+    attempt before its first checkpoint)."""
+    import multiprocessing
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(["torch", "torchrl", "mujoco", "ppo_mol", "test_resume"])
     args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--seed", "5"]
-    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
 
-    def launch(out, resume):
-        log = (out.parent / f"{out.name}.log").open("ab")
-        return subprocess.Popen([sys.executable, str(RECIPE), *args, "--out", str(out), *(["--resume"] * resume)],
-                                stdout=log, stderr=subprocess.STDOUT, env=env)
+    class Attempt:
+        """One forked run, with the subprocess-like calls the loop below makes."""
 
+        def __init__(self, out, resume):
+            argv = [*args, "--out", str(out), *(["--resume"] * resume)]
+            self.process = context.Process(target=_train_in_child, args=(argv, str(out.parent / f"{out.name}.log")))
+            self.process.start()
+
+        def poll(self):
+            return self.process.exitcode
+
+        def wait(self, timeout=None):
+            self.process.join(timeout)
+            if self.process.exitcode is None:
+                raise subprocess.TimeoutExpired("forked recipe run", timeout)
+            return self.process.exitcode
+
+        def send_signal(self, sig):
+            os.kill(self.process.pid, sig)
+
+        @property
+        def returncode(self):
+            return self.process.exitcode
+
+    launch = Attempt
+    warm = context.Process(target=os.getpid)  # start the forkserver (its imports) before timing anything
+    warm.start()
+    warm.join()
     tick, first = time.perf_counter(), None
     proc = launch(tmp_path / "reference", False)
     while proc.poll() is None:
