@@ -67,7 +67,8 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
     for start in range(0, commands.shape[0], num_envs):
         chunk = commands[start : start + num_envs]
         padded = torch.cat((chunk, chunk[-1:].expand(num_envs - chunk.shape[0], -1)))
-        # the commands as reset state: each env keeps its own, across falls too
+        # the commands as reset state; after a fall an env may get another, but only the steps
+        # before its first end count
         td = env.reset(TensorDict(command=padded.reshape(*env.batch_size, -1), batch_size=env.batch_size))
         with set_exploration_type(ExplorationType.DETERMINISTIC):
             rollout = env.rollout(steps, policy, break_when_any_done=False, auto_reset=False, tensordict=td)

@@ -135,8 +135,8 @@ class GaussianPolicy(TensorDictModuleBase):
         norm = net.norm
         std = self.constants.get("std", (norm.var,), lambda: torch.sqrt(norm.var + norm.eps))
         h = ((torch.cat(inputs, dim=-1) - norm.mean) / std).clamp(-norm.clip, norm.clip)
-        for function, args in self._layers:
-            h = function(h, *args)
+        for function, layer in self._layers:
+            h = function(h, layer)
         head, loc = net.head, h
         scale, two_var, log_scale = self.constants.get(
             ("scale", loc.shape, loc.dtype), tuple(head.parameters()), lambda: _scale_constants(head, loc))
@@ -178,8 +178,11 @@ def _scale_constants(head: nn.Module, loc: torch.Tensor):
 
 
 def _plain_layers(net: nn.Module):
-    """The (function, args) of each layer of a :class:`NormalizedMLP` made of ``nn.Linear`` and
-    ``nn.ELU`` with a state-independent head, or None for any other network."""
+    """The layers of a :class:`NormalizedMLP` made of ``nn.Linear`` and ``nn.ELU`` with a
+    state-independent head, as (function, arguments of the layer module) pairs, or None for any
+    other network. The modules are kept, not their tensors: a collector's weight sync (TorchRL's
+    multi-process collectors) or ``load_state_dict(assign=True)`` replaces a module's parameters,
+    so each call reads them anew."""
     if not (isinstance(net, NormalizedMLP) and isinstance(net.norm, RunningNorm)
             and isinstance(net.head, (AddStateIndependentNormalScale, FixedNormalScale))
             and isinstance(net.mlp, nn.Sequential) and not getattr(net.mlp, "_reshape_out", False)):
@@ -187,9 +190,9 @@ def _plain_layers(net: nn.Module):
     layers = []
     for layer in net.mlp:
         if type(layer) is nn.Linear:
-            layers.append((nn.functional.linear, (layer.weight, layer.bias)))
+            layers.append((lambda h, m: nn.functional.linear(h, m.weight, m.bias), layer))
         elif type(layer) is nn.ELU and not layer.inplace:
-            layers.append((nn.functional.elu, (layer.alpha,)))
+            layers.append((lambda h, m: nn.functional.elu(h, m.alpha), layer))
         else:
             return None
     return layers

@@ -594,7 +594,8 @@ def prepare_out(cfg: Config) -> Path:
         refuse("ppo_mol.py", f"{out} already holds a run; pass --resume to continue it or choose another --out.")
     records = run_records(out) if cfg.resume else {}
     here = provenance()
-    records = {"provenance": records.get("provenance", here),
+    # a run started before provenance was recorded keeps None there (the report calls it unknown)
+    records = {"provenance": records.get("provenance") if cfg.resume else here,
                "resumed": [*records.get("resumed", []), here] if cfg.resume else []}
     try:
         out.mkdir(parents=True, exist_ok=True)

@@ -62,14 +62,32 @@ def assert_same_generators(fast, slow):
         assert torch.equal(source_f.generator.get_state(), source_s.generator.get_state())
 
 
+@pytest.fixture
+def generic_resets(monkeypatch):
+    """A count of the partial resets that went through TorchRL's generic ``EnvBase.maybe_reset``."""
+    from torchrl.envs.common import EnvBase
+
+    calls = []
+    generic = EnvBase.maybe_reset
+
+    def counted(self, tensordict):
+        calls.append(type(self).__name__)
+        return generic(self, tensordict)
+
+    monkeypatch.setattr(EnvBase, "maybe_reset", counted)
+    return calls
+
+
 @pytest.mark.parametrize("source", ["uniform", "fixed"])
-def test_rollouts_equal_torchrls_path_key_by_key(source):
+def test_rollouts_equal_torchrls_path_key_by_key(source, generic_resets):
     fast, slow = make_env(True, source), make_env(False, source)
     assert fast.fast_reset_applies
     torch.manual_seed(0)
     a = fast.rollout(60, RandomPolicy(), break_when_any_done=False)
+    assert generic_resets == []  # every partial reset of the fast env took the fast path
     torch.manual_seed(0)
     b = slow.rollout(60, RandomPolicy(), break_when_any_done=False)
+    assert len(generic_resets) == 59  # the plain TransformedEnv took TorchRL's (after every step but the last)
     ends = a["next", "done"].sum()
     assert ends >= 40 and a["next", "terminated"].any() and a["next", "unstable"].sum() >= 2  # every kind of end
     assert_same_data(a, b)
@@ -77,6 +95,17 @@ def test_rollouts_equal_torchrls_path_key_by_key(source):
     assert fast.base_env.unstable_total == slow.base_env.unstable_total > 0
     # the policy's carried key restarted where envs reset while others went on (TorchRL's pad=0)
     assert (a["age"][:, 1:] == 1).sum() > 0
+
+
+def test_a_step_that_ends_every_episode_equals_torchrls_plain_update(generic_resets):
+    """Equal episodes, no instability: every env ends at the same steps, TorchRL's update branch."""
+    fast, slow = make_env(True, unstable_env=None), make_env(False, unstable_env=None)
+    a = fast.rollout(30, RandomPolicy(), break_when_any_done=False)
+    assert generic_resets == []
+    b = slow.rollout(30, RandomPolicy(), break_when_any_done=False)
+    assert a["next", "done"].squeeze(-1).all(0).sum() >= 4  # steps at which every env ended at once
+    assert_same_data(a, b)
+    assert (a["age"] == 30).any()  # a reset of every env leaves the policy's key as it was (no pad)
 
 
 def test_an_ended_episode_keeps_its_final_observation_and_the_next_root_is_the_reset_one():
@@ -128,10 +157,11 @@ def test_a_parallel_env_of_fast_envs_equals_one_of_torchrls():
 
 
 @pytest.mark.parametrize("extra", [(StepCounter,), (RewardSum,), (StepCounter, RewardSum)])
-def test_unknown_transforms_take_torchrls_path(extra):
+def test_unknown_transforms_take_torchrls_path(extra, generic_resets):
     fast, slow = make_env(True, extra=extra), make_env(False, extra=extra)
     assert not fast.fast_reset_applies
     a = fast.rollout(40, RandomPolicy(), break_when_any_done=False)
+    assert len(generic_resets) == 39  # after every step but the last
     b = slow.rollout(40, RandomPolicy(), break_when_any_done=False)
     assert_same_data(a, b)
 

@@ -203,6 +203,11 @@ def test_collection_constants_follow_norm_updates_optimizer_steps_and_loaded_wei
     fourth = check()
     if std == "learned":
         assert not torch.equal(third["scale"], fourth["scale"])
+    # parameters replaced, not written (a multi-process collector's weight sync, assign=True)
+    first_layer = policy.net.mlp[0]
+    first_layer.weight = torch.nn.Parameter(first_layer.weight.detach() * 2)
+    fifth = check()
+    assert not torch.equal(fourth["loc"], fifth["loc"])
 
 
 def random_rollout(n=4, steps=7, seed=1):

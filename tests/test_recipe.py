@@ -72,9 +72,22 @@ def test_the_final_evaluation_keeps_each_draw_and_the_record_its_provenance(tmp_
 
 
 def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
-    metrics = short_smoke(tmp_path, "--curriculum", "adr+episodes")
+    """The recipe builds adr+episodes as named (its buffer, step and counting), and it trains; a
+    generation's every rollout reaches its buffers: after the smoke preset's 3 generations of 2
+    rollouts each, a bound's count is twice what the paper's ADR gets from the same draws."""
+    counts = {}
+    for name in ("adr", "adr+episodes"):
+        cfg = ppo_mol.parse_config(["--preset", "smoke", "--episode-steps", "10", "--curriculum", name,
+                                    "--out", str(tmp_path / name)])
+        run = ppo_mol.build(cfg)
+        for rollout in run.collector:
+            pass
+        counts[name] = run.curriculum.counts.sum().item()
+        if name == "adr+episodes":
+            assert run.curriculum.per_rollout and run.curriculum.buffer_size == 50 and run.curriculum.delta == 0.05
+    assert counts["adr+episodes"] == 2 * counts["adr"] > 0
+    metrics = short_smoke(tmp_path / "trained", "--curriculum", "adr+episodes")
     assert metrics["simulations"] >= 48
-    assert "curriculum/adr_high_vx" in metrics["curriculum_curve"][-1]
 
 
 @pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random", "nsga2+magnitude+immigrants",

@@ -24,7 +24,12 @@ n = 50, p_b = 0.5, d = 3, R = 6: a bound gets n p_b / (2 d) = 4.17 boundary comm
 so 25 results; it decides every m / 25 = 2 generations. From the initial half-width 0.1 to the
 space's edge at 1.0 is 0.9 / delta = 18 widenings, 36 generations if every decision widens: 54%
 of the quick preset's 66 told generations, leaving room for held or narrowed decisions, while a
-decision still averages 50 results (12 commands, each over 6 rollouts).
+decision still averages 50 results (12 commands, each over 6 rollouts). Two consequences of the
+counting: when a buffer fills partway through a generation's results, the rest of them, measured
+at the bound before it moved, start the emptied buffer (as results of OpenAI's asynchronous
+workers do); and a run extended from its final checkpoint, which falls mid-generation, tells
+that generation only the rollouts run since the resume (checkpoints within a run fall on
+generation boundaries, so a crash-resume loses nothing).
 """
 
 from __future__ import annotations

@@ -78,7 +78,7 @@ class FastResetEnv(TransformedEnv):
     def maybe_reset(self, tensordict: TensorDictBase) -> TensorDictBase:
         applies, env_keys = self._fast_plan()
         done = tensordict.get("done", None) if applies else None
-        if done is None:
+        if done is None or "_reset" in tensordict.keys():  # a reset signal given by the caller: TorchRL's
             return super().maybe_reset(tensordict)
         if not done.numpy().any() if done.device.type == "cpu" else not bool(done.any()):
             return tensordict  # as TorchRL: nothing to reset, nothing written

@@ -6,7 +6,6 @@ import os
 from collections.abc import Sequence
 from pathlib import Path
 
-import numpy as np
 import torch
 from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Binary, Bounded, Composite, Unbounded
@@ -222,17 +221,11 @@ class QuadrupedEnv(EnvBase):
     # ---------------------------------------------------------------- the partial-reset fast path
     @property
     def fast_reset_supported(self) -> bool:
-        """Whether :meth:`reset_where` reproduces TorchRL's partial reset (see
-        :class:`~mol_torchrl.envs.FastResetEnv`): on the CPU backend without observation noise,
-        where the rows of the envs not reset are, in a fresh output, the very values of the last
-        step's (their state is untouched; noise would draw anew for them)."""
+        """Whether :class:`~mol_torchrl.envs.FastResetEnv`'s partial reset reproduces TorchRL's: on
+        the CPU backend without observation noise, where the rows of the envs not reset are, in a
+        fresh output, the very values of the last step's (their state is untouched; noise would
+        draw anew for them)."""
         return self.backend == "cpu" and self.config.robustness.observation_noise == 0
-
-    def reset_where(self, mask: np.ndarray) -> TensorDict:
-        """Reset the simulations where ``mask`` [N] (numpy bool) is true; the output of every env
-        (the others' rows as they were), done flags all false."""
-        self.sim.reset(mask)
-        return self._output(None, terminal=False)
 
     @property
     def physics_seconds(self) -> float:
