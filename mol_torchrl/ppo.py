@@ -177,6 +177,15 @@ def _scale_constants(head: nn.Module, loc: torch.Tensor):
     return scale, 2 * scale**2, scale.log()
 
 
+# module-level, not lambdas: a multi-process collector pickles the policy to spawn its workers
+def _linear(h: torch.Tensor, layer: nn.Linear) -> torch.Tensor:
+    return nn.functional.linear(h, layer.weight, layer.bias)
+
+
+def _elu(h: torch.Tensor, layer: nn.ELU) -> torch.Tensor:
+    return nn.functional.elu(h, layer.alpha)
+
+
 def _plain_layers(net: nn.Module):
     """The layers of a :class:`NormalizedMLP` made of ``nn.Linear`` and ``nn.ELU`` with a
     state-independent head, as (function, arguments of the layer module) pairs, or None for any
@@ -190,9 +199,9 @@ def _plain_layers(net: nn.Module):
     layers = []
     for layer in net.mlp:
         if type(layer) is nn.Linear:
-            layers.append((lambda h, m: nn.functional.linear(h, m.weight, m.bias), layer))
+            layers.append((_linear, layer))
         elif type(layer) is nn.ELU and not layer.inplace:
-            layers.append((lambda h, m: nn.functional.elu(h, m.alpha), layer))
+            layers.append((_elu, layer))
         else:
             return None
     return layers

@@ -80,7 +80,7 @@ def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
         cfg = ppo_mol.parse_config(["--preset", "smoke", "--episode-steps", "10", "--curriculum", name,
                                     "--out", str(tmp_path / name)])
         run = ppo_mol.build(cfg)
-        for rollout in run.collector:
+        for _rollout in run.collector:
             pass
         counts[name] = run.curriculum.counts.sum().item()
         if name == "adr+episodes":
