@@ -17,36 +17,28 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import sys
 from pathlib import Path
 
 import torch
+from report import write_section  # this folder's: the script's own folder is first on sys.path
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from tqdm import tqdm
 
+from mol_torchrl.curriculum import CommandSpace
+from mol_torchrl.envs import OBSERVATION_DIM
+from mol_torchrl.metrics import command_grid, evaluate
+from mol_torchrl.ppo import make_actor_critic
+from mol_torchrl.run import Config, RunDir, make_env, robustness
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-sys.path.insert(0, str(ROOT / "recipes"))
-
-import ppo_mol  # noqa: E402  (the run's config and env are the recipe's)
-
-from mol_torchrl.curriculum import CommandSpace  # noqa: E402
-from mol_torchrl.envs import OBSERVATION_DIM  # noqa: E402
-from mol_torchrl.metrics import command_grid, evaluate  # noqa: E402
-from mol_torchrl.ppo import make_actor_critic  # noqa: E402
-
-try:
-    from benchmarks.report import write_section
-except ImportError:
-    from report import write_section
 
 
 ROBUSTNESS = ("friction", "added_mass", "push_every", "push_velocity", "obs_noise")  # the recipe's Config fields
 
 
 def load_policy(run: Path):
-    cfg = ppo_mol.load_config(run, resume=False)
-    env = ppo_mol.make_env(cfg, 125, seed=0)
+    cfg = RunDir(run).config(resume=False)
+    env = make_env(cfg, 125, seed=0)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
     return cfg, actor
@@ -71,14 +63,14 @@ def main() -> None:
         parser.error("--only picks among --perturb-as's options: give --perturb-as RUN too.")
     perturbation = {}
     if args.perturb_as is not None:
-        perturbed = ppo_mol.load_config(args.perturb_as, resume=False)
-        if not ppo_mol.robustness(perturbed).enabled:
+        perturbed = RunDir(args.perturb_as).config(resume=False)
+        if not robustness(perturbed).enabled:
             parser.error(f"--perturb-as {str(args.perturb_as)!r}: that run has no robustness option on.")
         only, pushes = set(args.only or ROBUSTNESS), {"push_every", "push_velocity"}
         only |= pushes if only & pushes else set()  # a push needs both its interval and its size
-        off = ppo_mol.Config()
+        off = Config()
         perturbation = {k: getattr(perturbed if k in only else off, k) for k in ROBUSTNESS}
-        if not ppo_mol.robustness(dataclasses.replace(perturbed, **perturbation)).enabled:
+        if not robustness(dataclasses.replace(perturbed, **perturbation)).enabled:
             parser.error(f"--only {' '.join(args.only)}: none of these is on in {str(args.perturb_as)!r}.")
         for run in args.runs:
             backend = json.loads((run / "config.json").read_text()).get("backend", "cpu")
@@ -92,7 +84,7 @@ def main() -> None:
     for run in tqdm(args.runs, desc="runs"):
         cfg, actor = load_policy(run)
         cfg = dataclasses.replace(cfg, **perturbation)
-        results = [evaluate(actor, ppo_mol.make_env(cfg, 125, seed=seed, robust=bool(perturbation)), grid)
+        results = [evaluate(actor, make_env(cfg, 125, seed=seed, robust=bool(perturbation)), grid)
                    for seed in args.seeds]
         distance = torch.stack([r["distance"].flatten() for r in results])  # [seeds, 125]
         fell = torch.stack([r["fell"].flatten() for r in results])

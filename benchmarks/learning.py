@@ -19,15 +19,11 @@ import subprocess
 import sys
 from pathlib import Path
 
+from report import write_section  # this folder's: the script's own folder is first on sys.path
+
+from mol_torchrl.plots import plot_curves
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from mol_torchrl.plots import plot_curves  # noqa: E402
-
-try:
-    from benchmarks.report import write_section
-except ImportError:
-    from report import write_section
 
 
 def main() -> None:

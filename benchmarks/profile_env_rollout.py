@@ -7,22 +7,17 @@ quotes the profile of
 """
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-sys.path.insert(0, str(ROOT / "recipes"))
+import training_throughput as ladder  # this folder's: the script's own folder is first on sys.path
 
-import ppo_mol  # noqa: E402
-import training_throughput as ladder  # noqa: E402
+from mol_torchrl.run import parse_config
 
 parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
 parser.add_argument("--seconds", type=float, default=25.0)
 args = parser.parse_args()
 
-env_rollout, raw = ladder.EnvRollout(ppo_mol.parse_config([]), 50), ladder.Raw(50, 0.02)
+env_rollout, raw = ladder.EnvRollout(parse_config([]), 50), ladder.Raw(50, 0.02)
 env_rollout.rollout(), raw.rollout()
 for name, layer in (("raw", raw), ("(b)", env_rollout)) * 2:
     tick = time.perf_counter()

@@ -19,7 +19,8 @@ import json
 import statistics
 from pathlib import Path
 
-from mol_torchrl.analysis import PREDICTORS, second_half_mean, spearman
+from mol_torchrl.reporting.comparison import second_half_mean, spearman
+from mol_torchrl.reporting.metrics import PREDICTORS
 
 try:
     from benchmarks.report import write_section
@@ -83,7 +84,7 @@ def predictors(found: dict[str, list], budget: int) -> str:
     report's predictors, read at the budget)."""
     runs = [(p["grid_distance"], m) for items in found.values() for _, p, m in items]
     lines = []
-    for key, label in PREDICTORS:
+    for key, label, *_ in PREDICTORS:
         rho, p = spearman([d for d, _ in runs], [second_half_mean(m, key, budget) for _, m in runs])
         lines.append(f"{label}: Spearman rho {rho:+.2f} (p = {p:.2g})")
     return (f"Across all {len(runs)} (method, seed) trials, the grid distance against the curriculum's "

@@ -40,13 +40,18 @@ def timed_step(self, *args, **kwargs):
 Batch.step = timed_step
 
 root, threads, num_envs = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-spec = importlib.util.spec_from_file_location("ppo_mol", f"{root}/recipes/ppo_mol.py")
-ppo_mol = sys.modules["ppo_mol"] = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(ppo_mol)
 import mol_torchrl
 assert mol_torchrl.__file__.startswith(root), f"{mol_torchrl.__file__} is not {root}'s package"
-cfg = ppo_mol.Config(threads=threads, num_envs=num_envs, eval_every=0, out=tempfile.mkdtemp())
-run = ppo_mol.build(cfg)
+try:
+    from mol_torchrl.run import Config, build, rollout_record
+    row = lambda *args: rollout_record(*args).row()
+except ImportError:  # a checkout from before mol_torchrl.run: its recipe held them
+    spec = importlib.util.spec_from_file_location("ppo_mol", f"{root}/recipes/ppo_mol.py")
+    ppo_mol = sys.modules["ppo_mol"] = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ppo_mol)
+    Config, build, row = ppo_mol.Config, ppo_mol.build, ppo_mol.rollout_row
+cfg = Config(threads=threads, num_envs=num_envs, eval_every=0, out=tempfile.mkdtemp())
+run = build(cfg)
 rollouts = iter(run.collector)
 
 def iteration():
@@ -59,7 +64,7 @@ def iteration():
     ppo_tick = time.perf_counter()
     losses = run.update(batch)
     ppo = time.perf_counter() - ppo_tick
-    ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
+    row(run, rollout, 0, mean_reward, losses)
     run.progress.rollouts += 1
     return {"wall": time.perf_counter() - tick, "physics": physics[0], "ppo": ppo,
             "steps": batch.numel()}

@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import sys
 import time
 from pathlib import Path
 
@@ -46,16 +45,13 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase, Transform, TransformedEnv
 from torchrl.envs.utils import step_mdp
 
+from mol_torchrl.collectors.curriculum_collector import CurriculumCollector
+from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum
+from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv
+from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss
+from mol_torchrl.run import Config, build, make_env, rollout_record
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
-sys.path.insert(0, str(ROOT))
-
-import ppo_mol  # noqa: E402
-
-from mol_torchrl.collectors.curriculum_collector import CurriculumCollector  # noqa: E402
-from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum  # noqa: E402
-from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv  # noqa: E402
-from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss  # noqa: E402
 
 try:
     from benchmarks.report import write_section
@@ -120,8 +116,8 @@ def reset_share(batch: TensorDict) -> float:
 class EnvRollout:
     """(b): the env and its task transform, as users compose them, under a random policy."""
 
-    def __init__(self, cfg: ppo_mol.Config, n: int):
-        self.env = ppo_mol.make_env(cfg, n, seed=0)
+    def __init__(self, cfg: Config, n: int):
+        self.env = make_env(cfg, n, seed=0)
         table, step = action_table(n), iter(range(10**9))
         self.policy = lambda td: td.set("action", table[next(step) % 64])
 
@@ -136,8 +132,8 @@ class EnvRollout:
 class Collection:
     """(c): the curriculum's TorchRL collector with the recipe's actor, one rollout per call."""
 
-    def __init__(self, cfg: ppo_mol.Config, n: int):
-        env = ppo_mol.make_env(cfg, n, seed=0)
+    def __init__(self, cfg: Config, n: int):
+        env = make_env(cfg, n, seed=0)
         actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM)
         collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), n, seed=0),
                                         rollouts_per_generation=cfg.rollouts_per_generation)
@@ -155,8 +151,8 @@ class Collection:
 class Training:
     """(d): the recipe's loop body: one rollout, its PPO update and its log row per call."""
 
-    def __init__(self, cfg: ppo_mol.Config):
-        self.run = ppo_mol.build(cfg)
+    def __init__(self, cfg: Config):
+        self.run = build(cfg)
         self.rollouts = iter(self.run.collector)
         self.update_seconds = []  # PPO's share of each call: advantages and the epochs of minibatches
         self.rollout()  # warm-up: compiles the PPO step for both minibatch shapes
@@ -175,7 +171,7 @@ class Training:
         tick = time.perf_counter()
         losses = run.update(batch)
         self.update_seconds.append(time.perf_counter() - tick)
-        ppo_mol.rollout_row(run, rollout, 0, mean_reward, losses)
+        rollout_record(run, rollout, 0, mean_reward, losses).row()
         run.progress.rollouts += 1
         return batch
 
@@ -183,7 +179,7 @@ class Training:
 def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple]:
     """Per layer: env steps per second (median over rounds), the share of its wall time inside
     ``Batch.step`` and the share of steps with a reset."""
-    cfg = ppo_mol.Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
+    cfg = Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
     training = Training(cfg)
     layers = {RAW: Raw(n, period, threads), REPLAY: Raw(n, period, threads, replay=training),
               "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
@@ -297,7 +293,7 @@ def isolate() -> str:
                                track_traj_ids=False)
     null_batches = iter(null_collector)
     rows.append(("TorchRL Collector over the do-nothing env, per step", timed(lambda: next(null_batches), 5) / STEPS))
-    real = ppo_mol.make_env(ppo_mol.Config(threads=1), n, seed=0)
+    real = make_env(Config(threads=1), n, seed=0)
     rows.append(("partial reset, one env of 50 done (maybe_reset): env + VelocityCommand", partial_reset_ms(real)))
     rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys, in a TransformedEnv)",
                  partial_reset_ms(TransformedEnv(NullResetEnv(real), Transform()))))
@@ -396,7 +392,7 @@ def components(threads: int, rounds: int, out: Path) -> str:
     from mol_torchrl.task import VelocityCommand
 
     n = 50
-    training = Training(ppo_mol.Config(num_envs=n, threads=threads, out=str(out / "components")))
+    training = Training(Config(num_envs=n, threads=threads, out=str(out / "components")))
     timers = Timers()
     parts = [(QuadrupedSim, "_advance", "physics"), (QuadrupedEnv, "_step", "env step"),
              (VelocityCommand, "_step", "task step"), (EnvBase, "step", "EnvBase.step"),
@@ -483,7 +479,7 @@ def main() -> None:
     text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
             f"{cores} of the machine's {os.cpu_count()} cores for every layer (MuJoCo's pool and PPO); the recipe's "
             f"defaults but N and the period "
-            f"(PPO: {ppo_mol.Config.updates_per_rollout} epochs x {ppo_mol.Config.minibatches} minibatches "
+            f"(PPO: {Config.updates_per_rollout} epochs x {Config.minibatches} minibatches "
             f"per rollout, compiled); physics share: the layer's seconds inside `Batch.step` over its wall time; "
             f"steps with a reset: the share of a rollout's batch steps at which some env's episode ended (each one "
             f"a partial reset; (b)'s random policy and the untrained actor fall often).\n\n" + "\n".join(rows))

@@ -24,9 +24,13 @@ Examples:
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
+import inspect
+import io
 import json
 import sys
+import tokenize
 import types
 import typing
 from collections.abc import Callable, Collection, Mapping
@@ -41,6 +45,15 @@ def refuse(prog: str, message: str) -> typing.NoReturn:
     """Print ``prog: error: message`` (one line) on stderr and exit with code 2, as argparse does."""
     print(f"{prog}: error: {' '.join(str(message).split())}", file=sys.stderr)
     raise SystemExit(2)
+
+
+@contextlib.contextmanager
+def refusals(prog: str):
+    """Inside, a :class:`Refusal` becomes :func:`refuse`'s one line and exit code 2."""
+    try:
+        yield
+    except Refusal as err:
+        refuse(prog, str(err))
 
 
 class _OneLineParser(argparse.ArgumentParser):
@@ -75,6 +88,36 @@ def _number(kind: type, flag: str):
     return parse
 
 
+def field_docs(config_class) -> dict[str, str]:
+    """Each field's documentation, from the comment on its line in the class's source (``lr: float
+    = 3e-4  # the learning rate``) or, failing that, on the lines just above it (as tyro reads them)."""
+    try:
+        lines = inspect.getsource(config_class).splitlines()
+    except (OSError, TypeError):  # no source (a class built at run time): no docs
+        return {}
+    comments, docs, above = {}, {}, []
+    for token in tokenize.generate_tokens(io.StringIO("\n".join(lines)).readline):
+        if token.type == tokenize.COMMENT:
+            comments[token.start[0]] = token.string.lstrip("#").strip()
+    names = {f.name for f in dataclasses.fields(config_class)}
+    for number, line in enumerate(lines, 1):
+        stripped = line.strip()
+        name = stripped.split(":", 1)[0]
+        if stripped.startswith("#"):
+            above.append(comments.get(number, ""))
+        elif name in names and ":" in stripped:
+            docs[name] = comments.get(number) or " ".join(above)
+            above = []
+        else:
+            above = []
+    return docs
+
+
+def _help(doc: str, default) -> str:
+    shown = "none" if default is None or default == "" else repr(default) if isinstance(default, str) else default
+    return f"{doc or '(undocumented)'} (default: {shown})".replace("%", "%%")  # argparse formats % itself
+
+
 class ConfigCLI:
     """The command line of a config dataclass.
 
@@ -100,14 +143,19 @@ class ConfigCLI:
         self.hints = typing.get_type_hints(config_class)
         self.fields = {f.name: f for f in dataclasses.fields(config_class)}
         self.parser = _OneLineParser(prog=prog, description=description)
-        for name in self.fields:
+        docs = field_docs(config_class)
+        for name, f in self.fields.items():
             kind = _scalar_type(self.hints[name])
+            text = _help(docs.get(name, ""), f.default)
+            if name == "preset" and self.presets:
+                text = f"{docs.get(name) or 'a preset'}: one of {', '.join(self.presets)} (default: none)"
             if kind is bool:
-                self.parser.add_argument(_flag(name), action=argparse.BooleanOptionalAction, default=None)
+                self.parser.add_argument(_flag(name), action=argparse.BooleanOptionalAction, default=None, help=text)
             elif kind is str:
-                self.parser.add_argument(_flag(name), default=None)
+                self.parser.add_argument(_flag(name), default=None, metavar="TEXT", help=text)
             else:
-                self.parser.add_argument(_flag(name), type=_number(kind, _flag(name)), default=None)
+                self.parser.add_argument(_flag(name), type=_number(kind, _flag(name)), default=None,
+                                         metavar=kind.__name__.upper(), help=text)
 
     def given(self, argv: list[str] | None) -> dict:
         """The fields the command line sets (a preset's values included, its flags winning)."""

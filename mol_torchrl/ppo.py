@@ -84,8 +84,8 @@ class KeyModule(TensorDictModuleBase):
     """An ``nn.Module`` on tensordict keys: its inputs from ``in_keys``, its outputs set under
     ``out_keys``. What ``TensorDictModule`` does, less its per-output conversion: tensordict 0.14's
     ``TensorDictModule`` passes every output through ``TensorDict.from_any``, which searches
-    ``sys.path`` for pandas on each call when pandas is not imported (84 us per output here, measured
-    with ``benchmarks/training_throughput.py --isolate``), on every step and every minibatch."""
+    ``sys.path`` for pandas on each call when pandas is not imported, on every step and every
+    minibatch (``benchmarks/training_throughput.py --isolate`` times it)."""
 
     def __init__(self, module: nn.Module, in_keys: Sequence[str], out_keys: Sequence[str]):
         super().__init__()
@@ -381,7 +381,7 @@ class PPOUpdate:
         """The (compiled) forward and backward pass of one minibatch. After the first call every
         minibatch size of a run is compiled (its batch size is fixed, so are its chunks), and
         Dynamo's guards, which check on every call that the loss module and the minibatch still
-        fit a compiled graph (0.8 of 4.6 ms a compiled minibatch, benchmarks/README.md
+        fit a compiled graph (a large share of a compiled minibatch: benchmarks/README.md
         ``training_throughput_isolated``), are skipped: the same graphs run, so the same numbers.
         What stays checked is the minibatch's shapes and dtypes; what the recipe never changes
         between updates (the modules' attributes, train mode, grad mode) is no longer looked at.

@@ -25,15 +25,11 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from mol_torchrl.curriculum import parse_curriculum
+from mol_torchrl.reporting import figures, report, write_section
+from mol_torchrl.trials import run_trial
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-from mol_torchrl.analysis import figures, report  # noqa: E402
-from mol_torchrl.curriculum import parse_curriculum  # noqa: E402
-from mol_torchrl.trials import run_trial  # noqa: E402
-
-sys.path.insert(0, str(ROOT / "benchmarks"))
-from report import write_section  # noqa: E402
 
 METHODS = ("nsga2", "moead", "adr", "random")
 SCENARIOS = ("nominal", "limited", "back", "run")
@@ -207,7 +203,8 @@ def write_report_section(section: str, out: Path, text: str, argv: list[str]) ->
     partial = title[title.index("(partial"):] if "(partial" in title else ""  # say so, in the section too
     body = f"Written by recipes/compare.py from the trials' metrics.json{' ' + partial if partial else ''}.\n\n" + rest
     body += pictures
-    write_section(section, body, command="python recipes/compare.py " + " ".join(argv))
+    write_section(ROOT / "benchmarks" / "README.md", section, body,
+                  command="python recipes/compare.py " + " ".join(argv))
 
 
 if __name__ == "__main__":

@@ -14,32 +14,13 @@ sensors the observation reads). ``recipes/sim2sim_example.py`` drives it in a pl
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import torch
-from torchrl.checkpoint import Checkpoint, CheckpointRotation
 
-sys.path.insert(0, str(Path(__file__).parent))
-import ppo_mol  # noqa: E402  (the run's config and env are the recipe's)
-
-from mol_torchrl.envs import OBSERVATION_DIM  # noqa: E402
-from mol_torchrl.export import write_export  # noqa: E402
-from mol_torchrl.ppo import make_actor_critic  # noqa: E402
-
-
-def resolve(parser: argparse.ArgumentParser, checkpoint: str) -> tuple[Path, Path]:
-    """The run directory and the checkpoint path of ``--checkpoint`` (as recipes/play.py reads it)."""
-    path = Path(checkpoint)
-    run = path if (path / "config.json").exists() else path.parents[1]
-    if not (run / "config.json").exists():
-        parser.error(f"--checkpoint {checkpoint!r}: no config.json found in it or two levels above.")
-    if path == run:
-        latest = CheckpointRotation(run / "checkpoints", keep_last=2).latest()
-        if latest is None:
-            parser.error(f"--checkpoint {checkpoint!r}: the run holds no checkpoint yet.")
-        path = latest
-    return run, path
+from mol_torchrl.cli import Refusal
+from mol_torchrl.export import write_export
+from mol_torchrl.run import RunDir, make_env
 
 
 def main(argv=None) -> dict:
@@ -49,14 +30,16 @@ def main(argv=None) -> dict:
     parser.add_argument("--out", default=None, help="directory to write to (default: RUN/export)")
     args = parser.parse_args(argv)
 
-    run, path = resolve(parser, args.checkpoint)
+    try:
+        run_dir, path = RunDir.open(args.checkpoint)
+    except Refusal as err:
+        parser.error(str(err))
     # the model runs on the CPU whatever trained it; the env here only describes the robot (one simulation)
-    cfg = ppo_mol.load_config(run, rerun="off", resume=False, device="cpu", backend="cpu")
-    env = ppo_mol.make_env(cfg, 1, seed=0)
-    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
-    Checkpoint(policy=actor).load(path, components=["policy"])
+    cfg = run_dir.config(rerun="off", resume=False, device="cpu", backend="cpu")
+    env = make_env(cfg, 1, seed=0)
+    actor = RunDir.load_actor(cfg, env, path)
 
-    out = Path(args.out) if args.out else run / "export"
+    out = Path(args.out) if args.out else run_dir.path / "export"
     formats = ("onnx", "torchscript") if args.format == "both" else (args.format,)
     with torch.no_grad():
         meta = write_export(actor, env, out, formats, checkpoint=str(path.resolve()))

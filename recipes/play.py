@@ -17,21 +17,16 @@ if "DISPLAY" not in os.environ:  # MuJoCo picks its GL backend when first import
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 import torch
 from tensordict import TensorDict
-from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from torchrl.envs import ExplorationType, set_exploration_type
 
-sys.path.insert(0, str(Path(__file__).parent))
-import ppo_mol  # noqa: E402  (the run's config and env are the recipe's)
-
-from mol_torchrl.envs import OBSERVATION_DIM  # noqa: E402
-from mol_torchrl.ppo import make_actor_critic  # noqa: E402
-from mol_torchrl.viz import RerunStream  # noqa: E402
+from mol_torchrl.cli import Refusal
+from mol_torchrl.run import RunDir, make_env
+from mol_torchrl.viz import RerunStream
 
 SWEEP = [[0.0, 0.0, 0.0]] + [[sx * 0.5, sy * 0.5, sz * 0.5] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 
@@ -76,20 +71,14 @@ def main(argv=None) -> None:
     parser.add_argument("--video", default=None, help="MP4 path for the first command")
     args = parser.parse_args(argv)
 
-    path = Path(args.checkpoint)
-    run = path if (path / "config.json").exists() else path.parents[1]
-    if not (run / "config.json").exists():
-        parser.error(f"--checkpoint {args.checkpoint!r}: no config.json found in it or two levels above.")
-    if path == run:
-        latest = CheckpointRotation(run / "checkpoints", keep_last=2).latest()
-        if latest is None:
-            parser.error(f"--checkpoint {args.checkpoint!r}: the run holds no checkpoint yet.")
-        path = latest
-    cfg = ppo_mol.load_config(run, rerun=args.rerun, resume=False)
+    try:
+        run_dir, checkpoint = RunDir.open(args.checkpoint)
+    except Refusal as err:
+        parser.error(str(err))
+    cfg = run_dir.config(rerun=args.rerun, resume=False)
     commands = torch.tensor(SWEEP if args.sweep else (args.command or [[0.5, 0.0, 0.0]]), dtype=torch.float32)
-    env = ppo_mol.make_env(cfg, len(commands), seed=0, tracked=tuple(range(len(commands))))
-    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
-    Checkpoint(policy=actor).load(path, components=["policy"])
+    env = make_env(cfg, len(commands), seed=0, tracked=tuple(range(len(commands))))
+    actor = RunDir.load_actor(cfg, env, checkpoint)
 
     steps = args.steps or cfg.episode_steps
     start = env.reset(TensorDict(command=commands, batch_size=[len(commands)]))  # the commands, as reset state

@@ -2,19 +2,17 @@
 the aggregation (t-tests, report, figures) on known values."""
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from scripts import load
+
+from mol_torchrl.reporting import report, summary, welch_tests
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
-
-import compare  # noqa: E402
-
-from mol_torchrl.analysis import report, summary, welch_tests  # noqa: E402
+compare = load("recipes/compare.py")
 
 SHORT = ["--trial-preset", "smoke", "--trial-args", "--episode-steps 10"]  # what the plumbing needs
 TINY = ["--methods", "nsga2", "--scenarios", "nominal", "--seeds", "0", "1", *SHORT]
@@ -109,8 +107,8 @@ def test_variant_labels_reach_the_statistics():
 def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnostics():
     """fast_and_slow splits the 125-grid at |c_xy| = 1 (60 fast commands); the diagnostics are the
     means over the second half of the generations; both reach the report as mean +- std over seeds."""
-    from mol_torchrl.analysis import fast_and_slow, second_half_mean
     from mol_torchrl.metrics import command_grid
+    from mol_torchrl.reporting.comparison import fast_and_slow, second_half_mean
     from mol_torchrl.task import CommandSpace
 
     grid = CommandSpace().grid(5)
@@ -182,9 +180,9 @@ def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
     """speed_profile: the 125 commands fall in 6 |c_xy| groups; per group, the mean over the group's
     commands, then mean and std over runs; the figure draws a panel per scenario, and is removed
     when no trial logged per-command results (compare.py embeds whatever file is there)."""
-    from mol_torchrl.analysis import figures, speed_profile
     from mol_torchrl.metrics import command_grid
     from mol_torchrl.plots import plt
+    from mol_torchrl.reporting.figures import figures, speed_profile
 
     grid = command_grid()
     speed, yaw = grid[:, :2].norm(dim=1), grid[:, 2].abs()  # every |c_xy| group holds every yaw rate
@@ -211,7 +209,8 @@ def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_pat
     """Spearman's rho of the final grid distance with the second-half coverage (pooled, and within
     methods) and median |c_xy|, per scenario and over all trials, with exact small-sample p-values;
     a scenario of too few trials, or a constant side, is n/a; the scatter holds each trial's point."""
-    from mol_torchrl.analysis import coverage_points, figures, predictors_table, spearman
+    from mol_torchrl.reporting.comparison import predictors_table, spearman
+    from mol_torchrl.reporting.figures import coverage_points, figures
 
     def trial(method, scenario, seed, distance, coverage, median):
         t = fake(method, scenario, seed, distance)
@@ -260,7 +259,7 @@ def test_presets_cover_the_paper_and_the_ablations():
 
 
 def test_interquartile_mean_and_its_bootstrap_interval():
-    from mol_torchrl.analysis import iqm_interval
+    from mol_torchrl.reporting.comparison import iqm_interval
 
     x = np.array([0.9, 0.1, 0.5, 0.3, 5.0, 0.4, 0.2, 0.6])
     middle = np.sort(x)[2:6]  # 8 runs: drop the lowest and the highest two
@@ -272,7 +271,8 @@ def test_interquartile_mean_and_its_bootstrap_interval():
 
 def test_a_partial_report_says_so_in_its_readme_section(monkeypatch, tmp_path):
     written = {}
-    monkeypatch.setattr(compare, "write_section", lambda name, body, command: written.update(name=name, body=body))
+    monkeypatch.setattr(compare, "write_section",
+                        lambda readme, name, body, command: written.update(name=name, body=body))
     text = "# Comparison quick (partial: 4 of 8 trials finished)\n\n4 trials.\n"
     compare.write_report_section("compare_quick", tmp_path, text, ["--preset", "quick", "--report-only"])
     assert written["name"] == "compare_quick"
@@ -282,8 +282,7 @@ def test_a_partial_report_says_so_in_its_readme_section(monkeypatch, tmp_path):
 
 def test_the_screening_reads_every_method_at_the_same_budget(tmp_path):
     """benchmarks/screen_variants.py: the last evaluation at or before the budget, per seed."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import screen_variants
+    screen_variants = load("benchmarks/screen_variants.py")
 
     def trial(name, points):
         (tmp_path / name).mkdir()
@@ -305,8 +304,7 @@ def test_the_screening_reads_every_method_at_the_same_budget(tmp_path):
 def test_the_screening_correlates_the_grid_with_the_diagnostics():
     """Spearman's rho of the grid distance with each second-half diagnostic, over every trial:
     coverage rising as the distance falls gives -1, the median |c_xy| unrelated gives about 0."""
-    sys.path.insert(0, str(ROOT / "benchmarks"))
-    import screen_variants
+    screen_variants = load("benchmarks/screen_variants.py")
 
     def metrics(distance, coverage, median):
         curve = [{"simulations": s, "curriculum/grid_coverage": coverage, "curriculum/cxy_q50": median}

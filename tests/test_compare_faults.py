@@ -7,18 +7,18 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import threading
 import time
 from pathlib import Path
 
 import pytest
+from scripts import load
 from torchrl.checkpoint import CheckpointRotation
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
+compare = load("recipes/compare.py")
 
-import compare  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+
 
 TRIAL_ARGS = "--episode-steps 30 --total-simulations 64"
 SAME = ("grid_mean_distance", "mean_reward_curve", "eval_curve", "population_mean_distance", "simulations")
@@ -79,7 +79,8 @@ def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path, expected):
     stamp = (finished / "metrics.json").stat().st_mtime_ns
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
-    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, "ray::run_trial", killed))
+    # a generous deadline: a local Ray can take minutes to start on a loaded 2-core machine
+    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, "ray::run_trial", killed, 1800))
     watcher.start()
     try:
         trials = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray"])

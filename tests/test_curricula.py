@@ -454,3 +454,15 @@ def test_random_and_adr_population_is_nsga2_survival_of_the_archive(name):
     dropped = np.setdiff1d(fronts[split], kept)
     assert len(dropped) > 0 and crowding[kept][ranks[kept] == split].min() >= crowding[dropped].max()
     assert torch.equal(c.population()["command"], pop["command"])  # looking changes nothing
+
+
+def test_artifacts_say_what_to_draw_and_only_what_there_is():
+    """The paper's NSGA-II, MOEA/D and Random draw nothing beside their population; ADR draws its
+    sampling bounds, as they are now (a copy: drawing them cannot move them)."""
+    for name in ("nsga2", "moead", "random"):
+        assert run(CURRICULA[name](CommandSpace(), 10, seed=0), 2).artifacts() == {}, name
+    adr = run(ADRCurriculum(CommandSpace(), 10, seed=0), 2)
+    bounds = adr.artifacts()["bounds"]
+    assert torch.equal(bounds.low, adr.low) and torch.equal(bounds.high, adr.high)
+    bounds.high.add_(1.0)
+    assert not torch.equal(bounds.high, adr.high)

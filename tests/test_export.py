@@ -11,21 +11,20 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+from scripts import load
 from tensordict import TensorDict
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from torchrl.envs import ExplorationType, set_exploration_type
 from torchrl.envs.utils import step_mdp
 
+from mol_torchrl.envs import OBSERVATION_DIM, OBSERVATION_LAYOUT
+from mol_torchrl.ppo import collection_policy, make_actor_critic
+from mol_torchrl.run import RunDir, make_env
+
 ort = pytest.importorskip("onnxruntime")
-
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
-
-import export  # noqa: E402
-import ppo_mol  # noqa: E402
-
-from mol_torchrl.envs import OBSERVATION_DIM, OBSERVATION_LAYOUT  # noqa: E402
-from mol_torchrl.ppo import collection_policy, make_actor_critic  # noqa: E402
+export = load("recipes/export.py")
+ppo_mol = load("recipes/ppo_mol.py")
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +38,8 @@ def run(tmp_path_factory):
 
 def trained(run: Path, num_envs: int, seed: int):
     """The run's env and its trained actor's deterministic collection path."""
-    cfg = ppo_mol.load_config(run, resume=False)
-    env = ppo_mol.make_env(cfg, num_envs, seed=seed)
+    cfg = RunDir(run).config(resume=False)
+    env = make_env(cfg, num_envs, seed=seed)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
     return env, collection_policy(actor)

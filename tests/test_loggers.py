@@ -4,15 +4,15 @@ read back from their own files (tensorboard's event files, wandb's offline run).
 import csv
 import json
 import struct
-import sys
 from pathlib import Path
 
 import pytest
+from scripts import load
+
+ppo_mol = load("recipes/ppo_mol.py")
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
 
-import ppo_mol  # noqa: E402
 
 
 def smoke(out, *args):

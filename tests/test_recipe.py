@@ -9,13 +9,16 @@ import sys
 from pathlib import Path
 
 import pytest
+from scripts import load
 from torchrl.checkpoint import CheckpointRotation
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
+from mol_torchrl.run import build, parse_config
 
-import compare  # noqa: E402
-import ppo_mol  # noqa: E402
+compare = load("recipes/compare.py")
+ppo_mol = load("recipes/ppo_mol.py")
+
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def smoke(tmp_path, *args):
@@ -77,9 +80,9 @@ def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
     rollouts each, a bound's count is twice what the paper's ADR gets from the same draws."""
     counts = {}
     for name in ("adr", "adr+episodes"):
-        cfg = ppo_mol.parse_config(["--preset", "smoke", "--episode-steps", "10", "--curriculum", name,
+        cfg = parse_config(["--preset", "smoke", "--episode-steps", "10", "--curriculum", name,
                                     "--out", str(tmp_path / name)])
-        run = ppo_mol.build(cfg)
+        run = build(cfg)
         for _rollout in run.collector:
             pass
         counts[name] = run.curriculum.counts.sum().item()
@@ -161,7 +164,7 @@ def test_smoke_with_each_flag(tmp_path, flags):
     completes: metrics.json, the plots and a checkpoint, smoke's 48 simulations."""
     pairs = dict(zip(flags[::2], flags[1::2]))
     assert len(pairs) * 2 == len(flags) and pairs
-    smoke_config = dataclasses.asdict(ppo_mol.parse_config(["--preset", "smoke"]))
+    smoke_config = dataclasses.asdict(parse_config(["--preset", "smoke"]))
     metrics = short_smoke(tmp_path, *flags)
     config = json.loads((tmp_path / "config.json").read_text())
     for flag, value in pairs.items():
@@ -182,13 +185,13 @@ def test_smoke_every_scenario(tmp_path, scenario):
 
 
 def test_paper_preset_settings():
-    cfg = ppo_mol.parse_config(["--preset", "paper"])
+    cfg = parse_config(["--preset", "paper"])
     paper = (cfg.control_period, cfg.std, cfg.init_std, cfg.advantage, cfg.reward)
     assert paper == (0.1, "fixed", 0.5, "nstep", "paper")
     assert (cfg.total_simulations, cfg.lr, cfg.lr_late, cfg.lr_drop_at, cfg.gamma, cfg.clip) == (
         45_000, 3e-4, 1e-4, 30_000, 0.99, 0.2)
     assert (cfg.rollouts_per_generation, cfg.updates_per_rollout, cfg.num_envs, cfg.episode_steps) == (6, 2, 50, 400)
-    default = ppo_mol.parse_config([])
+    default = parse_config([])
     assert (default.control_period, default.std, default.reward) == (0.02, "learned", "exp_kernel")
 
 
@@ -206,7 +209,7 @@ def test_paper_preset_settings():
 )
 def test_bad_config_is_refused_before_any_work(args, message, capsys):
     with pytest.raises(SystemExit) as exit_info:
-        ppo_mol.parse_config(args)
+        parse_config(args)
     assert exit_info.value.code == 2
     assert message in capsys.readouterr().err
 
@@ -215,7 +218,7 @@ def test_out_that_is_a_file_is_refused(tmp_path, capsys):
     path = tmp_path / "a_file"
     path.write_text("")
     with pytest.raises(SystemExit):
-        ppo_mol.parse_config(["--out", str(path)])
+        parse_config(["--out", str(path)])
     assert "expected a directory, not a file" in capsys.readouterr().err
 
 
@@ -271,3 +274,25 @@ def test_grid_reevaluation_under_a_runs_training_perturbations(tmp_path):
     refused = subprocess.run([sys.executable, str(script), str(robust), "--no-write", "--perturb-as", str(nominal)],
                              capture_output=True, text=True)
     assert refused.returncode == 2 and "has no robustness option on" in refused.stderr
+
+
+def test_help_gives_every_flag_a_meaning_and_its_default(capsys):
+    """``--help`` reads the config's own field comments: every flag has a meaning, its default and,
+    for a choice, the choices."""
+    with pytest.raises(SystemExit) as exit_info:
+        parse_config(["--help"])
+    assert exit_info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "(undocumented)" not in text
+    for flag in ("--curriculum", "--episode-steps", "--lr-drop-at", "--rerun", "--friction"):
+        assert flag in text
+    assert "nominal | limited | back | run: the paper's four command spaces (default: 'nominal')" in text
+    assert "control steps of a simulation (>= 2) (default: 400)" in text
+    assert "smoke, quick, paper" in text
+
+
+def test_a_refusal_names_the_flag_the_user_gave(capsys):
+    """``--episode-steps 0`` is refused as itself, not as the minibatches it leaves no room for."""
+    with pytest.raises(SystemExit):
+        parse_config(["--episode-steps", "0"])
+    assert "--episode-steps 0: expected >= 2" in capsys.readouterr().err

@@ -7,20 +7,22 @@ import os
 import random
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from scripts import load
 from torchrl.checkpoint import CheckpointRotation
+
+from mol_torchrl.run import CLI
+
+ppo_mol = load("recipes/ppo_mol.py")
 
 ROOT = Path(__file__).resolve().parents[1]
 RECIPE = ROOT / "recipes" / "ppo_mol.py"
-sys.path.insert(0, str(ROOT / "recipes"))
 
-import ppo_mol  # noqa: E402
 
 SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations",
         "eval_curve", "curriculum_curve", "grid_distance_per_command")
@@ -68,7 +70,7 @@ def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
     capsys.readouterr()
     assert "holds no run" in refused(capsys, ["--out", str(tmp_path / "nothing"), "--resume"])
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / "config.json").write_text(json.dumps(ppo_mol.CLI.given(["--preset", "smoke"])))
+    (tmp_path / "empty" / "config.json").write_text(json.dumps(CLI.given(["--preset", "smoke"])))
     assert "holds no checkpoint" in refused(capsys, ["--out", str(tmp_path / "empty"), "--resume"])
 
 
@@ -109,7 +111,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
     import multiprocessing
 
     context = multiprocessing.get_context("forkserver")
-    context.set_forkserver_preload(["torch", "torchrl", "mujoco", "ppo_mol", "test_resume"])
+    context.set_forkserver_preload(["torch", "torchrl", "mujoco", "mol_torchrl.run", "test_resume"])
     args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--seed", "5"]
 
     class Attempt:

@@ -8,14 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 import torch
+from scripts import load
 
 from mol_torchrl.envs import ROBOTS, QuadrupedEnv, get_robot
 from mol_torchrl.envs.model import _canonical
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
+ppo_mol = load("recipes/ppo_mol.py")
 
-import ppo_mol  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def test_go2_actuators_become_position_servos_over_the_joint_ranges():

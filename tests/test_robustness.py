@@ -1,21 +1,21 @@
 """Sim-to-real options (envs.config.Robustness): each changes what it says and nothing else, is
 seeded, and a run trained with all of them resumes from a checkpoint to the uninterrupted result."""
 
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 import torch
+from scripts import load
 
 from mol_torchrl.envs import QuadrupedEnv, Robustness
 from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES
 from mol_torchrl.envs.simulator import COLUMNS
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "recipes"))
+ppo_mol = load("recipes/ppo_mol.py")
 
-import ppo_mol  # noqa: E402
+ROOT = Path(__file__).resolve().parents[1]
+
 
 
 def zeros(n):

@@ -5,6 +5,7 @@ import math
 
 import pytest
 import torch
+from scripts import load
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum import (
@@ -200,14 +201,11 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
     """A run of nsga2+VARIANT records, per generation, each told command's factor (magnitude: the
     achieved speed factor, which pulls the projected points inside the unit sphere by exactly that
     much) or learning progress, and writes variant.png; the paper's nsga2 writes neither."""
-    import sys
-    from pathlib import Path
 
     import numpy as np
     from rerun.chunk import RrdReader
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-    import ppo_mol
+    ppo_mol = load("recipes/ppo_mol.py")
 
     recording = tmp_path / "run.rrd"
     ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", f"nsga2+{variant}",
@@ -246,13 +244,10 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
 def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path):
     """A run of nsga2+immigrants50 records, for each bred generation, its uniform draws (half of 8)
     in command space, and writes immigrants.png; the paper's nsga2 does neither."""
-    import sys
-    from pathlib import Path
 
     from rerun.chunk import RrdReader
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-    import ppo_mol
+    ppo_mol = load("recipes/ppo_mol.py")
 
     recording = tmp_path / "run.rrd"
     ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", "nsga2+immigrants50",
@@ -269,3 +264,31 @@ def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path
                   "--out", str(tmp_path / "paper")])
     assert not (tmp_path / "paper" / "immigrants.png").exists()
     assert "/command_space/immigrants" not in {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
+
+
+def test_artifacts_hold_a_fitness_variants_values_and_the_immigrants():
+    """Before any tell nothing; after one, a fitness variant's value for each told command (in
+    told order) and an immigrants variant's told commands with its mask."""
+    magnitude = NSGA2Curriculum(SPACE, 8, seed=0, **variant_options(["magnitude"], SPACE))
+    assert magnitude.artifacts() == {}
+    population = magnitude.ask()
+    velocity = torch.rand(8, 3, generator=torch.Generator().manual_seed(2)) - 0.5
+    population.update({"velocity": velocity, "positive": torch.full((8,), 1.2),
+                       "objectives": ObjectiveSpace(3, SPACE).fitness(velocity, torch.full((8,), 1.2))})
+    magnitude.tell(population)
+    variant = magnitude.artifacts()["variant"]
+    assert variant.name == "magnitude" and torch.equal(variant.commands, population["command"])
+    speed = SPACE.normalize(velocity.double()).norm(dim=-1) / math.sqrt(3)
+    assert torch.allclose(variant.values, speed.clamp(max=1.0).float())
+
+    immigrants = NSGA2Curriculum(SPACE, 8, seed=0, **variant_options(["immigrants50"], SPACE))
+    for generation in range(2):  # the first generation is all uniform draws, unmarked; the second is bred
+        assert "immigrants" not in immigrants.artifacts(), generation
+        asked = immigrants.ask()
+        v = 0.7 * asked["command"]
+        asked.update({"velocity": v, "positive": torch.ones(8),
+                      "objectives": ObjectiveSpace(3, SPACE).fitness(v, torch.ones(8))})
+        immigrants.tell(asked)
+    drawn = immigrants.artifacts()["immigrants"]
+    assert torch.equal(drawn.commands, asked["command"]) and torch.equal(drawn.mask, asked["immigrant"])
+    assert int(drawn.mask.sum()) == 4

@@ -6,6 +6,7 @@ import torch
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
 from rerun.chunk import RrdReader
+from scripts import load
 from tensordict import TensorDict
 from torchrl.envs import Compose, TransformedEnv
 
@@ -146,11 +147,8 @@ def test_a_failing_viewer_warns_once_and_training_goes_on(tmp_path):
 
 
 def test_recipe_streams_to_a_file(tmp_path):
-    import sys
-    from pathlib import Path
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-    import ppo_mol
+    ppo_mol = load("recipes/ppo_mol.py")
 
     path = tmp_path / "train.rrd"
     ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path / "run"), "--rerun", f"save:{path}"])

@@ -9,7 +9,9 @@ from torchrl.envs.utils import check_env_specs
 pytest.importorskip("mujoco_warp")
 pytest.importorskip("warp")
 
-from mol_torchrl.envs import QuadrupedEnv  # noqa: E402
+from scripts import load
+
+from mol_torchrl.envs import QuadrupedEnv
 
 # float32 (warp) against float64 (MuJoCo C) over 50 control steps (1 s, 200 physics steps) of
 # gait-like targets, one robot falling: measured max gap 4.7e-6 here; contacts can amplify
@@ -93,11 +95,8 @@ def test_robustness_options_are_refused_on_the_warp_backend():
 
 
 def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):
-    import sys
-    from pathlib import Path
 
-    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "recipes"))
-    import ppo_mol
+    ppo_mol = load("recipes/ppo_mol.py")
 
     # 10-step episodes, no evaluations during training: warp on the CPU steps slowly; the final
     # evaluation on the grid still runs on it

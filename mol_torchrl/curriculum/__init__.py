@@ -2,7 +2,7 @@
 
 from mol_torchrl.curriculum.adr import ADRCurriculum
 from mol_torchrl.curriculum.archive import CommandArchive
-from mol_torchrl.curriculum.base import Curriculum
+from mol_torchrl.curriculum.base import Bounds, Curriculum, Immigrants, VariantValues
 from mol_torchrl.curriculum.moead import MOEADCurriculum, das_dennis, partitions_for, tchebycheff
 from mol_torchrl.curriculum.nsga2 import NSGA2Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace, simplex_vertices
@@ -37,6 +37,9 @@ CURRICULA = {
 
 __all__ = [
     "ADRCurriculum",
+    "Bounds",
+    "Immigrants",
+    "VariantValues",
     "CURRICULA",
     "CommandArchive",
     "Learnability",

@@ -40,7 +40,7 @@ import torch
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum.archive import CommandArchive
-from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
+from mol_torchrl.curriculum.base import Bounds, Curriculum, td_or_none, to_state
 from mol_torchrl.task.command_space import CommandSpace
 
 
@@ -166,6 +166,10 @@ class ADRCurriculum(Curriculum):
                     out[f"adr_decided_{label}_{name}"] = float(self.decided_mean[k, side])
         return out
 
+    def artifacts(self) -> dict[str, tuple]:
+        """The base class's, and the sampling bounds (``"bounds"``)."""
+        return {**super().artifacts(), "bounds": Bounds(self.low.clone(), self.high.clone())}
+
     def population(self) -> TensorDict:
         return self.archive.select(self.population_size) if len(self.archive) else self.ask()
 
@@ -180,7 +184,7 @@ class ADRCurriculum(Curriculum):
     def _load_state(self, state: dict) -> None:
         self.low, self.high = state["low"].clone(), state["high"].clone()
         self.buffers, self.counts = state["buffers"].clone(), state["counts"].clone()
-        if "decided_mean" in state:  # absent from checkpoints written before 2026-12-14
+        if "decided_mean" in state:  # absent from checkpoints written before decided means were kept
             self.decided_mean = state["decided_mean"].clone()
         self.archive.data = td_or_none(state["archive"], self.device)
         if state["boundary"] is not None:

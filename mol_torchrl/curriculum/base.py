@@ -17,6 +17,7 @@ gives the same next ``ask()``.
 from __future__ import annotations
 
 import abc
+from typing import NamedTuple
 
 import torch
 from tensordict import TensorDict
@@ -29,6 +30,28 @@ def check_population_size(population_size) -> None:
     """Raise a clear error unless ``population_size`` is a positive integer."""
     if isinstance(population_size, bool) or not isinstance(population_size, int) or population_size <= 0:
         raise ValueError(f"population_size={population_size!r}: expected a positive integer.")
+
+
+class VariantValues(NamedTuple):
+    """A fitness variant's value for each command it was last told (``magnitude``: the speed factor)."""
+
+    name: str
+    commands: torch.Tensor  # [n, d]
+    values: torch.Tensor  # [n]
+
+
+class Immigrants(NamedTuple):
+    """The last told generation's commands and which of them were uniform draws."""
+
+    commands: torch.Tensor  # [n, d]
+    mask: torch.Tensor  # [n] bool
+
+
+class Bounds(NamedTuple):
+    """A box in command space (ADR's sampling bounds)."""
+
+    low: torch.Tensor  # [d]
+    high: torch.Tensor  # [d]
 
 
 class Curriculum(abc.ABC):
@@ -131,6 +154,23 @@ class Curriculum(abc.ABC):
     def diagnostics(self) -> dict[str, float]:
         """Algorithm-specific figures of the current state, logged each generation (none by default)."""
         return {}
+
+    def artifacts(self) -> dict[str, tuple]:
+        """What the viewer and a run's PNGs draw of the curriculum beside its population, by name
+        (absent when there is nothing to draw):
+
+        - ``"variant"``: :class:`VariantValues`, what a named fitness variant gave each command it
+          was last told;
+        - ``"immigrants"``: :class:`Immigrants`, the last told generation's uniform draws;
+        - ``"bounds"``: :class:`Bounds`, a box the curriculum samples in (ADR's).
+        """
+        out = {}
+        if self.fitness is not None and self.fitness.last is not None:
+            out["variant"] = VariantValues(self.fitness.name, self.fitness.last_commands, self.fitness.last)
+        told = self.last_told
+        if told is not None and "immigrant" in told.keys() and bool(told["immigrant"].any()):
+            out["immigrants"] = Immigrants(told["command"], told["immigrant"])
+        return out
 
     def _state(self) -> dict:
         return {}

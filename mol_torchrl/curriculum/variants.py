@@ -1,12 +1,11 @@
 """Named variants of the paper's MOL curricula: one idea each, off unless asked for by name.
 
 ``NSGA2Curriculum`` and ``MOEADCurriculum`` without a variant are the paper's method exactly
-(Algorithm 1's fitness, offspring from the parents alone): the reproduction. What the comparison
-showed (benchmarks/README.md, ``compare_quick``) is why these exist: the paper's populations drift
-to commands the current policy already tracks, never hold the fast corners of the command space,
-and their policies fall there. Algorithm 1 projects the achieved velocity onto the unit sphere,
-keeping only its direction, and weighs each objective by the positive reward, so nothing rewards a
-population for asking for faster or harder commands. Each variant below changes one thing:
+(Algorithm 1's fitness, offspring from the parents alone): the reproduction. Why these exist:
+Algorithm 1 projects the achieved velocity onto the unit sphere, keeping only its direction, and
+weighs each objective by the positive reward, so nothing rewards a population for asking for
+faster or harder commands, and populations can drift to commands the policy already tracks (the
+comparison's readings in benchmarks/README.md say what was seen). Each variant changes one thing:
 
 - ``magnitude`` (fitness): Algorithm 1's objectives times the achieved speed, ``|p| / sqrt(d)``
   with ``p`` the achieved velocity normalised to [-1, 1] by the command bounds but not projected:
@@ -38,21 +37,17 @@ population for asking for faster or harder commands. Each variant below changes 
 - ``immigrants50`` (offspring): half of each generation uniform, the curriculum choosing the other
   half: the even split of Prioritized Level Replay's fixed replay schedule (Jiang, Grefenstette &
   Rocktaschel 2021, "Prioritized Level Replay"; its reference code's ``level_replay_nu`` = 0.5, the
-  probability of a new level instead of a replayed one). In the screening (benchmarks/README.md,
-  ``screen_variants``) the grid distance falls with the grid coverage of the trained commands, and
-  a quarter of immigrants raises NSGA-II's coverage from 10-12% to 20% (Random's: 31%); a half
-  sits midway between Random's sampling and the paper's, and asks whether the curriculum's half
-  adds anything to uniform sampling.
+  probability of a new level instead of a replayed one): it sits midway between uniform sampling
+  and the paper's, and asks whether the curriculum's half adds anything to uniform sampling.
 - ``spread`` (selection, NSGA-II only): survival's split front is cut, and the tournaments are
   decided, by the Omni-optimizer's crowding (Deb & Tiwari 2008, "Omni-optimizer: A generic
   evolutionary algorithm for single and multi-objective optimization"; pymoo's
   ``calc_omni_crowding_distance``), computed in the objective space and in command space,
   instead of NSGA-II's in the objective space alone. With
   four objectives most of the pool is non-dominated, so the crowding decides most of survival:
-  here it keeps the survivors apart in command space, where the paper's keeps them apart only
-  in the objective space and lets them bunch at slow commands (grid coverage 0.11-0.12 against
-  Random's 0.31: benchmarks/README.md, ``compare_quick_reading``). A front's extremes get the
-  Omni-optimizer's finite 10 where NSGA-II's get infinity; the tournaments compare alike.
+  it keeps the survivors apart in command space too, where the paper's keeps them apart only in
+  the objective space. A front's extremes get the Omni-optimizer's finite 10 where NSGA-II's get
+  infinity; the tournaments compare alike.
 
 Variants compose by name: ``nsga2+magnitude+immigrants`` (see :func:`parse_curriculum`).
 

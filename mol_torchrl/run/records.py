@@ -1,0 +1,135 @@
+"""What a run records: one row per rollout (the logger's and the checkpointed history's) and the
+final metrics (metrics.json), each a typed record; and the loop's timer.
+
+``SCHEMA_VERSION`` is metrics.json's layout: 1 had one evaluation draw and no provenance; 2 adds
+the draws (``*_draws``, ``*_over_draws``, ``eval_draw_seeds``), ``physics_s`` and the provenance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+SCHEMA_VERSION = 2
+
+
+@dataclass
+class RolloutRecord:
+    """One rollout: reward and its terms, falls, the policy's std, the PPO losses; at the end of a
+    generation, the population's distance and density and the curriculum's diagnostics; at an
+    evaluation, the grid's distance and falls."""
+
+    rollout: int
+    generation: int
+    simulations: int
+    mean_reward: float
+    falls: int
+    std: float
+    reward_terms: dict[str, float]
+    losses: dict[str, float]
+    population_distance: float | None = None  # end of a generation only
+    population_density: float | None = None
+    curriculum: dict[str, float] = field(default_factory=dict)
+    evaluation: dict[str, float] = field(default_factory=dict)  # grid_distance, grid_falls
+
+    def row(self) -> dict[str, float]:
+        """The flat row the logger and the history keep (``reward/...``, ``curriculum/...``, ``eval/...``)."""
+        row = {"rollout": self.rollout, "generation": self.generation, "simulations": self.simulations,
+               "mean_reward": self.mean_reward, "falls": self.falls, "std": self.std,
+               **{f"reward/{k}": v for k, v in self.reward_terms.items()}, **self.losses}
+        if self.population_distance is not None:
+            row["population_distance"] = self.population_distance
+            row["population_density"] = self.population_density
+            row.update({f"curriculum/{k}": v for k, v in self.curriculum.items()})
+        row.update({f"eval/{k}": v for k, v in self.evaluation.items()})
+        return row
+
+
+@dataclass
+class FinalMetrics:
+    """metrics.json: the final policy on the 125-command grid and on the final population, over
+    the evaluation draws (draw 0 gives the single-draw figures of schema 1), the curves, the costs
+    and the provenance."""
+
+    # the primary figure of a comparison: the mean over the draws (each draw's kept below)
+    grid_mean_distance_over_draws: float
+    population_mean_distance_over_draws: float
+    grid_mean_distance_draws: list[float]
+    population_mean_distance_draws: list[float]
+    grid_falls_draws: list[int]
+    eval_draw_seeds: list[int]
+    grid_mean_distance: float
+    standing_still_distance: float
+    population_mean_distance: float
+    quadrant_density: float
+    grid_falls: int
+    # per command of the grid (command_grid order) and of the final population: where the error is
+    grid_distance_per_command: list[float]
+    grid_fell_per_command: list[bool]
+    population_commands: list[list[float]]
+    mean_reward_curve: list[float]
+    eval_curve: list[dict]
+    curriculum_curve: list[dict]
+    simulations: int
+    wall_time_s: float
+    time_share: dict[str, float]
+    # seconds inside MuJoCo's step (this process's; the training env and the evaluation envs'):
+    # what of the wall time is physics
+    physics_s: dict[str, float]
+    unstable_resets: int
+    peak_rss_mb: float  # this process's (a resumed run: since its resume)
+    provenance: dict  # the process that finished the run
+    provenance_start: dict | None  # the one that started it (config.json)
+    provenance_resumed: list[dict]
+    schema_version: int = SCHEMA_VERSION
+
+    def as_dict(self) -> dict:
+        """metrics.json's content, ``schema_version`` first."""
+        values = dataclasses.asdict(self)
+        return {"schema_version": values.pop("schema_version"), **values}
+
+    def to_json(self) -> str:
+        return json.dumps(self.as_dict(), indent=2)
+
+    @classmethod
+    def read(cls, path: str | Path) -> FinalMetrics:
+        """A metrics.json of this schema (refused, naming the version, otherwise)."""
+        values = json.loads(Path(path).read_text())
+        version = values.get("schema_version", 1)
+        if version != SCHEMA_VERSION:
+            raise ValueError(f"{path}: metrics.json schema version {version}; this version reads {SCHEMA_VERSION}.")
+        return cls(**values)
+
+
+def peak_rss_mb() -> float:
+    """The peak resident memory of this process, MiB (Linux reports KiB, macOS bytes)."""
+    import resource  # Unix only: imported where it is used
+
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    return round(peak / (1024**2 if sys.platform == "darwin" else 1024), 1)
+
+
+class Timer:
+    """Wall time by phase of the loop."""
+
+    PHASES = ("collect", "curriculum", "ppo", "eval", "checkpoint", "viewer")
+
+    def __init__(self):
+        self.seconds = dict.fromkeys(self.PHASES, 0.0)
+        self.start = self.last = time.perf_counter()
+
+    def lap(self, phase: str) -> None:
+        now = time.perf_counter()
+        self.seconds[phase] += now - self.last
+        self.last = now
+
+    def elapsed(self) -> float:
+        return time.perf_counter() - self.start
+
+    def shares(self) -> dict[str, float]:
+        total = max(sum(self.seconds.values()), 1e-9)
+        return {k: v / total for k, v in self.seconds.items()}
