@@ -1,6 +1,6 @@
 """Layer (b) of benchmarks/training_throughput.py alone, for a sampling profiler: the env and its
 task transform under the random policy, N = 50, 0.02 s, for ``--seconds`` after two timed
-rollouts beside raw ``mujoco.batch``. benchmarks/README.md ("Reading the throughput ladder")
+rollouts beside raw ``mujoco.batch``. docs/throughput.md ("Reading the throughput ladder")
 quotes the profile of
 
     py-spy record -r 200 -f raw -o profile.txt -- python benchmarks/profile_env_rollout.py

@@ -17,3 +17,18 @@ def test_the_composing_examples_run():
     assert namespace["td"]["command"].shape == (3, 100, 3)
     assert (namespace["td"]["command"][:, -1] == namespace["td"]["command"][:, 0]).all()  # each env's own
     assert namespace["obs"].shape == (48,)
+
+
+def test_every_relative_link_of_the_documents_resolves():
+    """README.md, docs/ and benchmarks/README.md: each relative link (a file, a figure) exists,
+    so that moving a reading or a figure cannot leave a dead link behind."""
+    root = Path(__file__).resolve().parents[1]
+    documents = [root / "README.md", root / "benchmarks" / "README.md", *sorted((root / "docs").glob("*.md"))]
+    dead = []
+    for document in documents:
+        for target in re.findall(r"\]\(([^)\s]+)\)", document.read_text()):
+            if "://" in target or target.startswith("#"):
+                continue
+            if not (document.parent / target.split("#")[0]).exists():
+                dead.append(f"{document.relative_to(root)}: {target}")
+    assert len(documents) >= 8 and dead == []

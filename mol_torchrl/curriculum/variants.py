@@ -5,7 +5,7 @@
 Algorithm 1 projects the achieved velocity onto the unit sphere, keeping only its direction, and
 weighs each objective by the positive reward, so nothing rewards a population for asking for
 faster or harder commands, and populations can drift to commands the policy already tracks (the
-comparison's readings in benchmarks/README.md say what was seen). Each variant changes one thing:
+comparison's reading, docs/comparison.md, says what was seen). Each variant changes one thing:
 
 - ``magnitude`` (fitness): Algorithm 1's objectives times the achieved speed, ``|p| / sqrt(d)``
   with ``p`` the achieved velocity normalised to [-1, 1] by the command bounds but not projected:
