@@ -387,7 +387,7 @@ def components(threads: int, rounds: int, out: Path) -> str:
     from torchrl.envs.common import EnvBase
 
     from mol_torchrl.envs import FastResetEnv
-    from mol_torchrl.envs.simulator import QuadrupedSim
+    from mol_torchrl.envs.physics import QuadrupedSim
     from mol_torchrl.ppo import GaussianPolicy, PPOUpdate
     from mol_torchrl.task import VelocityCommand
 

@@ -60,7 +60,7 @@ def test_seeding_reproduces_resets_and_rollouts():
 
 def test_features_from_sensors_equal_the_state_by_hand():
     """The sensor-read features against a second computation from qpos/qvel (quaternion algebra)."""
-    from mol_torchrl.envs.simulator import COLUMNS
+    from mol_torchrl.envs.physics import COLUMNS
 
     env = QuadrupedEnv(6, seed=0)
     env.reset()

@@ -10,7 +10,7 @@ from scripts import load
 
 from mol_torchrl.envs import QuadrupedEnv, Robustness
 from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES
-from mol_torchrl.envs.simulator import COLUMNS
+from mol_torchrl.envs.physics import COLUMNS
 
 ppo_mol = load("recipes/ppo_mol.py")
 

@@ -74,3 +74,25 @@ def test_the_moved_analysis_module_still_imports_and_warns():
         analysis = importlib.import_module("mol_torchrl.analysis")
     assert analysis.METRICS[0] == ("grid_mean_distance", "grid distance")
     assert callable(analysis.report) and callable(analysis.figures)
+
+
+@pytest.mark.parametrize("old, new, name", [("mol_torchrl.envs.simulator", "mol_torchrl.envs.physics", "QuadrupedSim"),
+                                            ("mol_torchrl.envs.warp_simulator", "mol_torchrl.envs.physics.warp",
+                                             "WarpQuadrupedSim")])
+def test_the_moved_simulator_modules_still_import_and_warn(old, new, name):
+    sys.modules.pop(old, None)
+    with pytest.warns(DeprecationWarning, match=new.replace(".", r"\.")):
+        module = importlib.import_module(old)
+    assert getattr(module, name) is getattr(importlib.import_module(new), name)
+
+
+def test_the_package_imports_without_the_warp_backend_or_a_shim():
+    """``import mol_torchrl.envs`` leaves mujoco-warp alone (its extra may be absent) and loads no
+    deprecated module: no import circle between the backends."""
+    code = ("import sys, mol_torchrl.envs, mol_torchrl.run, mol_torchrl.reporting; "
+            "print(sorted(m for m in sys.modules if m in ('mol_torchrl.envs.physics.warp', 'mol_torchrl.analysis', "
+            "'mol_torchrl.envs.simulator', 'mol_torchrl.envs.warp_simulator', 'warp', 'mujoco_warp')))")
+    import subprocess
+
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert done.stdout.strip() == "[]"

@@ -4,10 +4,10 @@ configuration, scenarios and model. (The gymnasium env, which adds the task, is 
 from mol_torchrl.envs.config import QuadrupedConfig, Robustness, substeps_for
 from mol_torchrl.envs.fast_reset import FastResetEnv
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
+from mol_torchrl.envs.physics import QuadrupedSim, Simulator, make_simulator
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
 from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot
 from mol_torchrl.envs.scenarios import SCENARIOS, Scenario, get_scenario
-from mol_torchrl.envs.simulator import QuadrupedSim, Simulator, make_simulator
 
 __all__ = [
     "BACKENDS",

@@ -14,9 +14,9 @@ from torchrl.envs import EnvBase
 from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.config import QuadrupedConfig, Robustness
 from mol_torchrl.envs.model import load_quadruped
+from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, make_simulator
 from mol_torchrl.envs.robots import Robot, robot_and_config
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
-from mol_torchrl.envs.simulator import BACKENDS, COLUMNS, FEATURES, make_simulator
 
 # the policy's observation: the first features of QuadrupedSim.features_block()
 OBSERVATION_LAYOUT = FEATURES[:6]
@@ -34,7 +34,7 @@ class QuadrupedEnv(EnvBase):
 
     The env simulates and observes; the task (a velocity command and the tracking reward) is
     composed on top of it by a transform (:class:`~mol_torchrl.task.VelocityCommand`), so its own
-    ``reward`` is 0. The physics is a :class:`~mol_torchrl.envs.simulator.Simulator` of the chosen
+    ``reward`` is 0. The physics is a :class:`~mol_torchrl.envs.physics.base.Simulator` of the chosen
     backend; the env itself has no backend-specific code.
 
     Args:
@@ -179,8 +179,7 @@ class QuadrupedEnv(EnvBase):
         if unstable is None:
             unstable = x.zeros_like(raw[:, 0]) > 0
         if terminal:
-            terminated = self.sim.fallen(raw) & ~unstable
-            truncated = (self.sim.steps >= self.episode_steps) | unstable
+            terminated, truncated = self.sim.episode_end(raw, unstable, self.episode_steps)
         else:
             terminated = truncated = x.zeros_like(unstable)
         flags = x.stack((unstable, terminated, truncated, terminated | truncated), axis=1)[:, :, None]

@@ -1,6 +1,6 @@
 """Single-env gymnasium access to the same task: ``gymnasium.make("mol_torchrl/Quadruped-v0")``.
 
-The physics is :class:`~mol_torchrl.envs.simulator.QuadrupedSim` with one simulation, and the task
+The physics is :class:`~mol_torchrl.envs.physics.cpu.QuadrupedSim` with one simulation, and the task
 is the TorchRL env's own objects: the command space and command sources of
 :mod:`mol_torchrl.task`, and its tracking reward (``TrackingRewardConfig``: kind, fall penalty),
 so that the gymnasium env and ``TransformedEnv(QuadrupedEnv(1), VelocityCommand(...))`` give the
@@ -29,10 +29,10 @@ import numpy as np
 
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import load_quadruped
+from mol_torchrl.envs.physics import COLUMNS, QuadrupedSim
 from mol_torchrl.envs.quadruped import OBSERVATION_DIM
 from mol_torchrl.envs.robots import Robot, robot_and_config
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
-from mol_torchrl.envs.simulator import COLUMNS, QuadrupedSim
 from mol_torchrl.registration import ENV_ID  # noqa: F401  (registered when mol_torchrl is imported)
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.task.commands import CommandSource, UniformCommands
@@ -121,8 +121,7 @@ class QuadrupedGymEnv(gymnasium.Env):
             raise ValueError(f"action holds NaN or inf: {action[0].tolist()}; expected finite values in [-1, 1].")
         unstable = self.sim.step(action)
         block = self.sim.features_block()
-        terminated = self.sim.fallen(block) & ~unstable
-        truncated = (self.sim.steps >= self.config.episode_steps) | unstable
+        terminated, truncated = self.sim.episode_end(block, unstable, self.config.episode_steps)
         f = {name: block[:, cols] for name, cols in COLUMNS.items()}
         terms = reward_terms(self.command[None], f["velocity"], f["up"], f["base_height"], f["joint_vel"],
                              self.reward_config, fell=terminated[:, None])
