@@ -3,6 +3,7 @@
     python recipes/play.py --checkpoint runs/ppo_mol --command 0.5 0 0
     python recipes/play.py --checkpoint runs/ppo_mol --sweep --rerun save:sweep.rrd
     python recipes/play.py --checkpoint runs/ppo_mol --command 0 0 1 --video turn.mp4
+    python recipes/play.py --checkpoint docs/assets/walker --command 0.5 0 0 --rerun off --frames docs/assets/walker.png
 
 ``--checkpoint`` is a run directory (its latest checkpoint) or a checkpoint path. ``--sweep``
 plays the 8 octant centres and standing still side by side. The MP4 of the first command comes
@@ -61,6 +62,30 @@ def write_video(model, qpos: np.ndarray, path: Path, fps: int) -> str:
     return f"saved {path} ({len(qpos)} frames at {fps} fps)"
 
 
+def write_frames(model, qpos: np.ndarray, path: Path, count: int) -> str:
+    """``count`` frames of states [T, nq], evenly spaced, side by side in one PNG; what happened."""
+    import mujoco
+
+    from mol_torchrl.envs.render import offscreen_renderer
+    from mol_torchrl.plots import plt
+
+    try:
+        renderer = offscreen_renderer(model, 240, 320)
+    except Exception as err:  # no OpenGL: no EGL, OSMesa or display
+        return f"no frames: MuJoCo's offscreen renderer is unavailable ({err})"
+    data, camera = mujoco.MjData(model), mujoco.MjvCamera()
+    camera.type, camera.trackbodyid, camera.distance, camera.elevation = mujoco.mjtCamera.mjCAMERA_TRACKING, 1, 1.6, -20
+    frames = []
+    for q in qpos[np.linspace(0, len(qpos) - 1, count).round().astype(int)]:
+        data.qpos[:] = q
+        mujoco.mj_forward(model, data)
+        renderer.update_scene(data, camera)
+        frames.append(renderer.render())
+    renderer.close()
+    plt.imsave(path, np.concatenate(frames, axis=1))
+    return f"saved {path} ({count} frames)"
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--checkpoint", required=True, help="a run directory or a checkpoint path")
@@ -69,6 +94,8 @@ def main(argv=None) -> None:
     parser.add_argument("--steps", type=int, default=None, help="control steps (default: one episode)")
     parser.add_argument("--rerun", default="spawn", help="spawn | serve | save:PATH | off")
     parser.add_argument("--video", default=None, help="MP4 path for the first command")
+    parser.add_argument("--frames", default=None, help="PNG path: a strip of frames of the first command")
+    parser.add_argument("--frame-count", type=int, default=6, help="frames in the --frames strip")
     args = parser.parse_args(argv)
 
     try:
@@ -94,6 +121,8 @@ def main(argv=None) -> None:
     stream.log_gait(0, qpos, commands.numpy(), nxt["velocity"].numpy(), nxt["joint_pos"].numpy(),
                     foot_geoms=env.base_env.quadruped.foot_geom_ids)
     stream.close()
+    if args.frames:
+        print(write_frames(env.base_env.quadruped.mj, qpos[0], Path(args.frames), args.frame_count))
     if args.video:
         print(write_video(env.base_env.quadruped.mj, qpos[0], Path(args.video), round(1 / cfg.control_period)))
 

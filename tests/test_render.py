@@ -3,6 +3,7 @@ mol_torchrl (so MuJoCo picked GLFW, which needs a display), then a frame through
 env and an MP4 through play.py's video path, in a fresh process without DISPLAY."""
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -39,3 +40,20 @@ def test_headless_rendering_whatever_the_import_order(tmp_path):
                             capture_output=True, text=True, timeout=300)
     assert result.returncode == 0, result.stderr[-3000:]
     assert f"saved {video}" in result.stdout and video.stat().st_size > 1000
+
+
+def test_the_committed_policy_walks_and_play_draws_its_frame_strip(tmp_path):
+    """The README's frame strip regenerates from the committed policy (docs/assets/walker): it
+    tracks 1 m/s forward within 0.2 and the strip is 6 frames of 320 x 240."""
+    strip = tmp_path / "walker.png"
+    result = subprocess.run([sys.executable, str(ROOT / "recipes" / "play.py"), "--checkpoint",
+                             str(ROOT / "docs" / "assets" / "walker"), "--command", "1", "0", "0", "--steps", "100",
+                             "--rerun", "off", "--frames", str(strip)], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr[-3000:]
+    achieved = re.search(r"mean achieved \[([-\d.]+),", result.stdout)
+    assert achieved and abs(float(achieved.group(1)) - 1.0) < 0.2, result.stdout
+    if "no frames" in result.stdout:
+        pytest.skip(result.stdout.strip().splitlines()[-1])
+    from matplotlib.image import imread
+
+    assert imread(strip).shape[:2] == (240, 6 * 320)
