@@ -18,6 +18,7 @@ if "DISPLAY" not in os.environ:  # MuJoCo picks its GL backend when first import
     os.environ.setdefault("MUJOCO_GL", "egl")
 
 import argparse
+import itertools
 from pathlib import Path
 
 import numpy as np
@@ -32,56 +33,55 @@ from mol_torchrl.viz import RerunStream
 SWEEP = [[0.0, 0.0, 0.0]] + [[sx * 0.5, sy * 0.5, sz * 0.5] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
 
 
-def write_video(model, qpos: np.ndarray, path: Path, fps: int) -> str:
-    """Render states [T, nq] with a tracking camera into an MP4; return what happened."""
+def render_states(model, qpos: np.ndarray, height: int, width: int):
+    """Frames [H, W, 3] of states [T, nq] seen by a camera tracking the base, one at a time;
+    raises where MuJoCo's offscreen renderer is unavailable (no EGL, OSMesa or display)."""
     import mujoco
 
     from mol_torchrl.envs.render import offscreen_renderer  # headless: EGL whatever MuJoCo picked
 
-    try:
-        import av
-    except ImportError:
-        return "no MP4: PyAV is not installed (pip install av)"
-    try:
-        renderer = offscreen_renderer(model, 480, 640)
-    except Exception as err:  # no OpenGL: no EGL, OSMesa or display
-        return f"no MP4: MuJoCo's offscreen renderer is unavailable ({err})"
+    renderer = offscreen_renderer(model, height, width)
     data, camera = mujoco.MjData(model), mujoco.MjvCamera()
     camera.type, camera.trackbodyid, camera.distance, camera.elevation = mujoco.mjtCamera.mjCAMERA_TRACKING, 1, 1.6, -20
-    with av.open(str(path), "w") as container:
-        video = container.add_stream("libx264", rate=fps)
-        video.width, video.height, video.pix_fmt = 640, 480, "yuv420p"
+    try:
         for q in qpos:
             data.qpos[:] = q
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera)
-            frame = av.VideoFrame.from_ndarray(renderer.render(), format="rgb24")
-            container.mux(video.encode(frame))
+            yield renderer.render()
+    finally:
+        renderer.close()
+
+
+def write_video(model, qpos: np.ndarray, path: Path, fps: int) -> str:
+    """Render states [T, nq] with a tracking camera into an MP4; return what happened."""
+    try:
+        import av
+    except ImportError:
+        return "no MP4: PyAV is not installed (pip install av)"
+    frames = render_states(model, qpos, 480, 640)
+    try:
+        first = next(frames)
+    except Exception as err:  # no OpenGL: no EGL, OSMesa or display
+        return f"no MP4: MuJoCo's offscreen renderer is unavailable ({err})"
+    with av.open(str(path), "w") as container:
+        video = container.add_stream("libx264", rate=fps)
+        video.width, video.height, video.pix_fmt = 640, 480, "yuv420p"
+        for image in itertools.chain([first], frames):  # one frame in memory at a time
+            container.mux(video.encode(av.VideoFrame.from_ndarray(image, format="rgb24")))
         container.mux(video.encode())
-    renderer.close()
     return f"saved {path} ({len(qpos)} frames at {fps} fps)"
 
 
 def write_frames(model, qpos: np.ndarray, path: Path, count: int) -> str:
     """``count`` frames of states [T, nq], evenly spaced, side by side in one PNG; what happened."""
-    import mujoco
-
-    from mol_torchrl.envs.render import offscreen_renderer
     from mol_torchrl.plots import plt
 
+    picked = qpos[np.linspace(0, len(qpos) - 1, count).round().astype(int)]
     try:
-        renderer = offscreen_renderer(model, 240, 320)
+        frames = list(render_states(model, picked, 240, 320))
     except Exception as err:  # no OpenGL: no EGL, OSMesa or display
         return f"no frames: MuJoCo's offscreen renderer is unavailable ({err})"
-    data, camera = mujoco.MjData(model), mujoco.MjvCamera()
-    camera.type, camera.trackbodyid, camera.distance, camera.elevation = mujoco.mjtCamera.mjCAMERA_TRACKING, 1, 1.6, -20
-    frames = []
-    for q in qpos[np.linspace(0, len(qpos) - 1, count).round().astype(int)]:
-        data.qpos[:] = q
-        mujoco.mj_forward(model, data)
-        renderer.update_scene(data, camera)
-        frames.append(renderer.render())
-    renderer.close()
     plt.imsave(path, np.concatenate(frames, axis=1))
     return f"saved {path} ({count} frames)"
 
