@@ -29,9 +29,9 @@ from torchrl.collectors import Collector
 from torchrl.envs import TransformedEnv
 
 from mol_torchrl.curriculum.base import Curriculum
+from mol_torchrl.curriculum.fitness import rollout_fitness, rollout_positive
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.task.commands import FixedCommands
-from mol_torchrl.task.tracking_reward import TrackingRewardConfig, positive_reward
 from mol_torchrl.task.velocity_command import velocity_command_of
 
 
@@ -48,31 +48,6 @@ class Rollout:
     @property
     def last_of_generation(self) -> bool:
         return self.fitness is not None
-
-
-def rollout_fitness(
-    batch: TensorDictBase, objective_space: ObjectiveSpace, reward: TrackingRewardConfig
-) -> dict[str, torch.Tensor]:
-    """Per env of a [n, T] batch: mean achieved velocity, mean positive reward, objectives, and
-    ``invalid``: the envs whose measurement was not finite (a diverging simulation the simulator
-    did not catch), scored as a command that achieved nothing (zero velocity, zero reward), so that
-    nothing invalid reaches the curriculum."""
-    step_velocity = batch["next", "velocity"]
-    velocity = step_velocity.mean(-2)
-    positive = positive_reward(batch["command"], step_velocity, reward).mean(-2).squeeze(-1)
-    invalid = ~(torch.isfinite(velocity).all(-1) & torch.isfinite(positive))
-    velocity = torch.where(invalid[:, None], torch.zeros_like(velocity), velocity)
-    positive = torch.where(invalid, torch.zeros_like(positive), positive)
-    return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive),
-            "invalid": invalid}
-
-
-def rollout_positive(batch: TensorDictBase, reward: TrackingRewardConfig) -> torch.Tensor:
-    """Per env of a [n, T] batch, the mean positive reward (0 where it is not finite), as
-    :func:`rollout_fitness` measures it: a curriculum that counts rollouts (``rollout_results``)
-    gets this for each rollout of a generation."""
-    positive = positive_reward(batch["command"], batch["next", "velocity"], reward).mean(-2).squeeze(-1)
-    return torch.where(torch.isfinite(positive), positive, torch.zeros_like(positive))
 
 
 class CurriculumCollector:
