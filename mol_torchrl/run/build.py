@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import torch
-from torchrl.checkpoint import Checkpoint, CheckpointRotation, GlobalRNGState
+from torchrl.checkpoint import Checkpoint, GlobalRNGState
 from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 
@@ -100,7 +100,6 @@ class Run:
     optim: torch.optim.Optimizer
     collector: CurriculumCollector
     checkpoint: Checkpoint
-    rotation: CheckpointRotation
     logger: Logger
     stream: RerunStream
     progress: Progress
@@ -157,4 +156,4 @@ def build(cfg: Config) -> Run:
                        max_grad_norm=cfg.max_grad_norm, compile=cfg.compile,
                        threads=cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
     return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm, update, optim, collector, checkpoint,
-               CheckpointRotation(out / "checkpoints", keep_last=2), logger, stream, progress, rollouts_total)
+               logger, stream, progress, rollouts_total)
