@@ -41,7 +41,7 @@ from mujoco.batch import Batch
 from torchrl.envs import GymEnv, ParallelEnv, SerialEnv, TransformedEnv
 
 from mol_torchrl import ENV_ID
-from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.task import UniformCommands, VelocityCommand
 
 try:
@@ -59,7 +59,7 @@ class Raw:
         # A Batch of the same model on all cores, from the same noisy reset as the env's, restored
         # every 400 steps as the env's episodes restart: settling after a reset costs the solver
         # more than standing at rest, so a batch that never resets would not be the same work.
-        env = QuadrupedEnv(n, seed=0, control_period=period)
+        env = QuadrupedEnv(n, seed=0, config=QuadrupedConfig(control_period=period))
         env.reset()
         self.substeps, self.episode_steps, self.t = env.sim.substeps, env.episode_steps, 0
         self.batch = Batch(env.quadruped.mj, n, os.cpu_count())
@@ -110,7 +110,7 @@ class Ours:
             (False, False): "(b0) QuadrupedEnv, action 0",
             (True, True): "(b+t) TransformedEnv(QuadrupedEnv, VelocityCommand), random actions",
         }[(bool(amplitude), task)]
-        self.env = QuadrupedEnv(n, seed=0, control_period=period)
+        self.env = QuadrupedEnv(n, seed=0, config=QuadrupedConfig(control_period=period))
         self.substeps = self.env.sim.substeps
         if task:  # the stack users run: the task's commands and reward on top of the env
             self.env = TransformedEnv(self.env, VelocityCommand(UniformCommands(seed=1)))
@@ -152,7 +152,7 @@ class GymAsync:
 
     def __init__(self, n, period):
         self.env = gymnasium.vector.AsyncVectorEnv(
-            [lambda: gymnasium.make(ENV_ID, control_period=period)] * n, context="fork"
+            [lambda: gymnasium.make(ENV_ID, config=QuadrupedConfig(control_period=period))] * n, context="fork"
         )
         self.env.reset(seed=0)
         self.substeps = round(period / 0.005)

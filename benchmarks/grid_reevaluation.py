@@ -15,7 +15,6 @@ some of them, to tell which one a difference comes from.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 from pathlib import Path
 
@@ -28,7 +27,7 @@ from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import OBSERVATION_DIM
 from mol_torchrl.metrics import command_grid, evaluate
 from mol_torchrl.ppo import make_actor_critic
-from mol_torchrl.run import Config, RunDir, make_env, robustness
+from mol_torchrl.run import Config, RunDir, make_env
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,7 +38,7 @@ ROBUSTNESS = ("friction", "added_mass", "push_every", "push_velocity", "obs_nois
 def load_policy(run: Path):
     cfg = RunDir(run).config(resume=False)
     env = make_env(cfg, 125, seed=0)
-    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
+    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.ppo.std, init_std=cfg.ppo.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
     return cfg, actor
 
@@ -64,16 +63,16 @@ def main() -> None:
     perturbation = {}
     if args.perturb_as is not None:
         perturbed = RunDir(args.perturb_as).config(resume=False)
-        if not robustness(perturbed).enabled:
+        if not perturbed.env.robustness().enabled:
             parser.error(f"--perturb-as {str(args.perturb_as)!r}: that run has no robustness option on.")
         only, pushes = set(args.only or ROBUSTNESS), {"push_every", "push_velocity"}
         only |= pushes if only & pushes else set()  # a push needs both its interval and its size
-        off = Config()
-        perturbation = {k: getattr(perturbed if k in only else off, k) for k in ROBUSTNESS}
-        if not robustness(dataclasses.replace(perturbed, **perturbation)).enabled:
+        chosen, off = perturbed.flags(), Config().flags()
+        perturbation = {k: (chosen if k in only else off)[k] for k in ROBUSTNESS}
+        if not perturbed.with_flags(**perturbation).env.robustness().enabled:
             parser.error(f"--only {' '.join(args.only)}: none of these is on in {str(args.perturb_as)!r}.")
         for run in args.runs:
-            backend = json.loads((run / "config.json").read_text()).get("backend", "cpu")
+            backend = RunDir(run).config().env.backend
             if backend != "cpu":
                 parser.error(f"{str(run)!r}: trained on the {backend!r} backend; --perturb-as evaluates on the "
                              "cpu backend's robustness options, so its runs must be cpu runs.")
@@ -83,7 +82,7 @@ def main() -> None:
             "| distance of episodes that stayed up / fell |", "|---|---|---|---|---|---|"]
     for run in tqdm(args.runs, desc="runs"):
         cfg, actor = load_policy(run)
-        cfg = dataclasses.replace(cfg, **perturbation)
+        cfg = cfg.with_flags(**perturbation)
         results = [evaluate(actor, make_env(cfg, 125, seed=seed, robust=bool(perturbation)), grid)
                    for seed in args.seeds]
         distance = torch.stack([r["distance"].flatten() for r in results])  # [seeds, 125]

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 
 try:
     from benchmarks.report import write_section
@@ -27,7 +27,7 @@ REFERENCE = 0.001
 
 
 def standing(dt: float) -> tuple[float, bool]:
-    env = QuadrupedEnv(64, seed=0, timestep=dt)
+    env = QuadrupedEnv(64, seed=0, config=QuadrupedConfig(timestep=dt))
     td = env.reset()
     td["action"] = torch.zeros(64, 12)
     fell = False
@@ -38,7 +38,7 @@ def standing(dt: float) -> tuple[float, bool]:
 
 
 def random_actions(dt: float) -> tuple[int, float, float]:
-    env = QuadrupedEnv(64, seed=0, timestep=dt)
+    env = QuadrupedEnv(64, seed=0, config=QuadrupedConfig(timestep=dt))
     g = torch.Generator().manual_seed(0)
     td = env.reset()
     peak_speed, penetration = 0.0, 0.0
@@ -54,7 +54,7 @@ def random_actions(dt: float) -> tuple[int, float, float]:
 
 
 def gait_end_positions(dt: float) -> np.ndarray:
-    env = QuadrupedEnv(16, seed=0, timestep=dt, reset_noise=0.0)
+    env = QuadrupedEnv(16, seed=0, config=QuadrupedConfig(timestep=dt, reset_noise=0.0))
     env.reset()
     phase = torch.linspace(0, np.pi, 16).unsqueeze(-1)
     legs = torch.tensor([0, 1, 1, 0]).repeat_interleave(3) * np.pi  # trot: diagonal pairs in phase

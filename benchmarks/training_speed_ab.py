@@ -50,7 +50,8 @@ except ImportError:  # a checkout from before mol_torchrl.run: its recipe held t
     ppo_mol = sys.modules["ppo_mol"] = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(ppo_mol)
     Config, build, row = ppo_mol.Config, ppo_mol.build, ppo_mol.rollout_row
-cfg = Config(threads=threads, num_envs=num_envs, eval_every=0, out=tempfile.mkdtemp())
+settings = dict(threads=threads, num_envs=num_envs, eval_every=0, out=tempfile.mkdtemp())
+cfg = Config.from_flags(**settings) if hasattr(Config, "from_flags") else Config(**settings)  # flat before the sections
 run = build(cfg)
 rollouts = iter(run.collector)
 

@@ -47,7 +47,7 @@ from torchrl.envs.utils import step_mdp
 
 from mol_torchrl.collectors.curriculum_collector import CurriculumCollector
 from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum
-from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv
+from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss
 from mol_torchrl.run import Config, build, make_env, rollout_record
 
@@ -73,7 +73,7 @@ class Raw:
     restarted where that rollout's episodes ended."""
 
     def __init__(self, n: int, period: float, threads: int, replay: Training | None = None):
-        env = QuadrupedEnv(n, seed=0, control_period=period)
+        env = QuadrupedEnv(n, seed=0, config=QuadrupedConfig(control_period=period))
         env.reset()
         q = self.quadruped = env.quadruped
         self.substeps, self.action_scale = env.sim.substeps, env.config.action_scale
@@ -136,7 +136,7 @@ class Collection:
         env = make_env(cfg, n, seed=0)
         actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM)
         collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), n, seed=0),
-                                        rollouts_per_generation=cfg.rollouts_per_generation)
+                                        rollouts_per_generation=cfg.ppo.rollouts_per_generation)
         self.batches = iter(collector)
         self.env = env
 
@@ -179,7 +179,7 @@ class Training:
 def ladder(n: int, period: float, rounds: int, out: Path, threads: int = 0) -> dict[str, tuple]:
     """Per layer: env steps per second (median over rounds), the share of its wall time inside
     ``Batch.step`` and the share of steps with a reset."""
-    cfg = Config(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
+    cfg = Config.from_flags(num_envs=n, control_period=period, threads=threads, out=str(out / f"n{n}-p{period}"))
     training = Training(cfg)
     layers = {RAW: Raw(n, period, threads), REPLAY: Raw(n, period, threads, replay=training),
               "(b) env + VelocityCommand rollout": EnvRollout(cfg, n),
@@ -293,7 +293,7 @@ def isolate() -> str:
                                track_traj_ids=False)
     null_batches = iter(null_collector)
     rows.append(("TorchRL Collector over the do-nothing env, per step", timed(lambda: next(null_batches), 5) / STEPS))
-    real = make_env(Config(threads=1), n, seed=0)
+    real = make_env(Config.from_flags(threads=1), n, seed=0)
     rows.append(("partial reset, one env of 50 done (maybe_reset): env + VelocityCommand", partial_reset_ms(real)))
     rows.append(("  TorchRL's reset path alone (a do-nothing env with the same keys, in a TransformedEnv)",
                  partial_reset_ms(TransformedEnv(NullResetEnv(real), Transform()))))
@@ -392,7 +392,7 @@ def components(threads: int, rounds: int, out: Path) -> str:
     from mol_torchrl.task import VelocityCommand
 
     n = 50
-    training = Training(Config(num_envs=n, threads=threads, out=str(out / "components")))
+    training = Training(Config.from_flags(num_envs=n, threads=threads, out=str(out / "components")))
     timers = Timers()
     parts = [(QuadrupedSim, "_advance", "physics"), (QuadrupedEnv, "_step", "env step"),
              (VelocityCommand, "_step", "task step"), (EnvBase, "step", "EnvBase.step"),

@@ -7,7 +7,12 @@ import os
 if "DISPLAY" not in os.environ:
     os.environ.setdefault("MUJOCO_GL", "egl")
 
-__version__ = "0.1.0"
+from importlib.metadata import PackageNotFoundError, version  # noqa: E402
+
+try:
+    __version__ = version("mol_torchrl")  # the one place the version is written: pyproject.toml
+except PackageNotFoundError:  # a source tree on sys.path, not installed
+    __version__ = "0+unknown"
 
 from mol_torchrl.registration import ENV_ID, register_envs  # noqa: E402
 

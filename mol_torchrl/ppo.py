@@ -220,10 +220,7 @@ def make_actor_critic(
 ) -> tuple[ProbabilisticActor, KeyModule, RunningNorm]:
     """The actor (Gaussian around an MLP mean), the critic, and their shared input normaliser.
     ``collection_policy(actor)`` is the actor's one-module collection path."""
-    if std not in ("learned", "fixed"):
-        raise ValueError(f"std={std!r}; expected 'learned' or 'fixed'.")
-    if init_std <= 0:
-        raise ValueError(f"init_std={init_std}: expected > 0.")
+    check_exploration(std, init_std)
     in_features = observation_dim + command_dim
     action_dim = action_spec.shape[-1]
     norm = RunningNorm(in_features).to(device)
@@ -262,8 +259,7 @@ class NStepAdvantage(nn.Module):
 
     def __init__(self, critic: KeyModule, gamma: float = 0.99, n: int = 4):
         super().__init__()
-        if n < 1:
-            raise ValueError(f"n={n}: expected at least 1.")
+        check_advantage("nstep", n)
         self.critic, self.gamma, self.n = critic, gamma, n
 
     @torch.no_grad()
@@ -291,13 +287,28 @@ class NStepAdvantage(nn.Module):
         return batch
 
 
+def check_exploration(std: str, init_std: float) -> None:
+    """Refuse an exploration std :func:`make_actor_critic` cannot build."""
+    if std not in ("learned", "fixed"):
+        raise ValueError(f"std={std!r}; expected 'learned' or 'fixed'.")
+    if not (math.isfinite(init_std) and init_std > 0):
+        raise ValueError(f"init_std={init_std}: expected a finite number > 0.")
+
+
+def check_advantage(kind: str, n: int) -> None:
+    """Refuse an advantage :func:`make_advantage` cannot build."""
+    if kind not in ("gae", "nstep"):
+        raise ValueError(f"advantage={kind!r}; expected 'gae' or 'nstep'.")
+    if kind == "nstep" and not n >= 1:
+        raise ValueError(f"n={n}: expected at least 1.")
+
+
 def make_advantage(kind: str, critic: KeyModule, gamma: float = 0.99, lmbda: float = 0.95, n: int = 4):
     """``"gae"`` (TorchRL's GAE) or ``"nstep"`` (the paper's n-step return)."""
+    check_advantage(kind, n)
     if kind == "gae":
         return GAE(gamma=gamma, lmbda=lmbda, value_network=critic, average_gae=False)
-    if kind == "nstep":
-        return NStepAdvantage(critic, gamma=gamma, n=n)
-    raise ValueError(f"advantage={kind!r}; expected 'gae' or 'nstep'.")
+    return NStepAdvantage(critic, gamma=gamma, n=n)
 
 
 def make_loss(actor: ProbabilisticActor, critic: KeyModule, *, clip: float = 0.2, entropy_coeff: float = 0.0,

@@ -25,6 +25,7 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+import mol_torchrl
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
 from mol_torchrl.trials import run_trial
@@ -116,6 +117,7 @@ def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
 
 def main(argv=None) -> list[dict]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--preset", choices=sorted(PRESETS))
     parser.add_argument("--methods", nargs="+", type=method_label,
                         help=f"curricula: {', '.join(METHODS)}, or MOL variants such as nsga2+magnitude")

@@ -26,6 +26,7 @@ import torch
 from tensordict import TensorDict
 from torchrl.envs import ExplorationType, set_exploration_type
 
+import mol_torchrl
 from mol_torchrl.cli import Refusal
 from mol_torchrl.run import RunDir, make_env
 from mol_torchrl.viz import RerunStream
@@ -88,6 +89,7 @@ def write_frames(model, qpos: np.ndarray, path: Path, count: int) -> str:
 
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--checkpoint", required=True, help="a run directory or a checkpoint path")
     parser.add_argument("--command", type=float, nargs=3, action="append", metavar=("VX", "VY", "WZ"))
     parser.add_argument("--sweep", action="store_true", help="the 8 octant centres and standing still")
@@ -107,7 +109,7 @@ def main(argv=None) -> None:
     env = make_env(cfg, len(commands), seed=0, tracked=tuple(range(len(commands))))
     actor = RunDir.load_actor(cfg, env, checkpoint)
 
-    steps = args.steps or cfg.episode_steps
+    steps = args.steps or cfg.env.episode_steps
     start = env.reset(TensorDict(command=commands, batch_size=[len(commands)]))  # the commands, as reset state
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
         rollout = env.rollout(steps, actor, break_when_any_done=False, auto_reset=False, tensordict=start)
@@ -124,7 +126,7 @@ def main(argv=None) -> None:
     if args.frames:
         print(write_frames(env.base_env.quadruped.mj, qpos[0], Path(args.frames), args.frame_count))
     if args.video:
-        print(write_video(env.base_env.quadruped.mj, qpos[0], Path(args.video), round(1 / cfg.control_period)))
+        print(write_video(env.base_env.quadruped.mj, qpos[0], Path(args.video), round(1 / cfg.env.control_period)))
 
 
 if __name__ == "__main__":

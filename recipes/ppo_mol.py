@@ -46,16 +46,16 @@ def main(argv: list[str] | None = None) -> dict:
         run_dir = RunDir.prepare(cfg)
         run = build(cfg)
         progress, n = run.progress, run.population_size
-        if cfg.resume:
+        if cfg.io.resume:
             path = run_dir.restore(run.checkpoint)  # after the collector, whose first reset drew reset noise
             run.collector.resume_from(progress.rollouts)
             print(f"resumed from {path} at rollout {progress.rollouts}/{run.rollouts_total}")
-    if cfg.logger == "csv":  # rows logged after the last checkpoint (all of them, on a fresh start) go
+    if cfg.io.logger == "csv":  # rows logged after the last checkpoint (all of them, on a fresh start) go
         run_dir.truncate_logs(last_step=progress.rollouts * n)
 
     # ---- training: one rollout of every env per iteration, PPO after each, evaluation every k generations
     bar = tqdm(total=run.rollouts_total * n, initial=progress.rollouts * n, unit="sim",
-               desc=f"{cfg.curriculum}/{cfg.scenario}")
+               desc=f"{cfg.curriculum.method}/{cfg.env.scenario}")
     timer = Timer()
     for rollout in run.collector:
         timer.seconds["collect"] -= run.collector.curriculum_seconds  # ask/tell ran inside the iteration
@@ -66,8 +66,8 @@ def main(argv: list[str] | None = None) -> dict:
         run.set_lr(simulations)
         run.norm.update(torch.cat((batch["observation"], batch["command"]), dim=-1))
         mean_reward = float(batch["next", "reward"].mean())
-        if cfg.reward_scale != 1.0:
-            batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward_scale)
+        if cfg.reward.reward_scale != 1.0:
+            batch.set(("next", "reward"), batch["next", "reward"] * cfg.reward.reward_scale)
         losses = run.update(batch)
         timer.lap("ppo")
 
@@ -84,11 +84,11 @@ def main(argv: list[str] | None = None) -> dict:
             run.logger.log_scalar(key, value, step=simulations)
         timer.lap("eval")
 
-        log_to_viewer(run, rollout, row, simulations, progress.rollouts * cfg.episode_steps)
+        log_to_viewer(run, rollout, row, simulations, progress.rollouts * cfg.env.episode_steps)
         timer.lap("viewer")
         bar.update(n)
         bar.set_postfix(gen=rollout.generation, reward=f"{mean_reward:.3f}",
-                        steps_s=f"{progress.rollouts * n * cfg.episode_steps / max(timer.elapsed(), 1e-9):.0f}")
+                        steps_s=f"{progress.rollouts * n * cfg.env.episode_steps / max(timer.elapsed(), 1e-9):.0f}")
         if rollout.last_of_generation or finished:  # the final policy too: what the evaluation below saw
             run_dir.save(run.checkpoint, step=progress.rollouts)
             timer.lap("checkpoint")

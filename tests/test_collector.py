@@ -6,13 +6,13 @@ import torch
 from mol_torchrl.collectors import CurriculumCollector
 from mol_torchrl.collectors.curriculum_collector import rollout_positive
 from mol_torchrl.curriculum import ADRCurriculum, RandomCurriculum
-from mol_torchrl.envs import OBSERVATION_DIM, FastResetEnv, QuadrupedEnv
+from mol_torchrl.envs import OBSERVATION_DIM, FastResetEnv, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.ppo import collection_policy, make_actor_critic
 from mol_torchrl.task import CommandSpace, VelocityCommand
 
 
 def collect(curriculum, rollouts=3):
-    env = FastResetEnv(QuadrupedEnv(4, seed=0, episode_steps=15, nthread=1), VelocityCommand())
+    env = FastResetEnv(QuadrupedEnv(4, seed=0, nthread=1, config=QuadrupedConfig(episode_steps=15)), VelocityCommand())
     torch.manual_seed(0)
     actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM)
     collector = CurriculumCollector(env, collection_policy(actor), curriculum, rollouts_per_generation=rollouts,

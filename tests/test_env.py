@@ -7,7 +7,7 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedEnv
+from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robot
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
@@ -21,7 +21,7 @@ def test_check_env_specs(scenario, num_envs):
 
 
 def test_paper_control_period_has_20_substeps():
-    env = QuadrupedEnv(2, control_period=0.1)
+    env = QuadrupedEnv(2, config=QuadrupedConfig(control_period=0.1))
     assert env.sim.substeps == 20 and env.physics_dt == 0.005
     check_env_specs(env)
 
@@ -118,7 +118,7 @@ def test_a_tipped_over_robot_terminates():
 
 
 def test_random_actions_make_robots_fall():
-    env = QuadrupedEnv(16, seed=0, control_period=0.1)
+    env = QuadrupedEnv(16, seed=0, config=QuadrupedConfig(control_period=0.1))
     torch.manual_seed(0)
     td = env.rollout(100, break_when_any_done=False)
     assert td["next", "terminated"].any()
@@ -153,19 +153,41 @@ def test_exploding_physics_inside_a_rollout_never_stops_it():
 
 
 @pytest.mark.parametrize(
-    "kwargs, message",
+    "make, message",
     [
-        (dict(scenario="sideways"), "Unknown scenario 'sideways'"),
-        (dict(num_envs=0), "num_envs=0"),
-        (dict(num_envs=-3), "num_envs=-3"),
-        (dict(control_period=0.021), "multiple of timestep"),
-        (dict(model_path="/nonexistent.xml"), "is not a file"),
-        (dict(fall_tilt_degrees=0), "fall_tilt_degrees=0"),
+        (lambda: QuadrupedEnv(scenario="sideways"), "Unknown scenario 'sideways'"),
+        (lambda: QuadrupedEnv(num_envs=0), "num_envs=0"),
+        (lambda: QuadrupedEnv(num_envs=-3), "num_envs=-3"),
+        (lambda: QuadrupedEnv(config=QuadrupedConfig(control_period=0.021)), "multiple of timestep"),
+        (lambda: QuadrupedEnv(robot="/nonexistent.xml"), "is not a file"),
+        (lambda: QuadrupedEnv(config=QuadrupedConfig(fall_tilt_degrees=0)), "fall_tilt_degrees=0"),
+        (lambda: QuadrupedEnv(control_periods=0.1), r"unexpected keyword arguments \['control_periods'\]"),
     ],
+    ids=["scenario", "no-envs", "negative-envs", "control-period", "robot-path", "fall-tilt", "unknown-keyword"],
 )
-def test_bad_arguments_are_refused_clearly(kwargs, message):
-    with pytest.raises((ValueError, FileNotFoundError), match=message):
-        QuadrupedEnv(**kwargs)
+def test_bad_arguments_are_refused_clearly(make, message):
+    with pytest.raises((ValueError, FileNotFoundError, TypeError), match=message):
+        make()
+
+
+def test_the_keywords_before_config_still_work_and_warn():
+    """``QuadrupedEnv(4, control_period=0.1, model_path=...)`` (the signature before ``config=`` and
+    ``robot=``): the same env as the new spelling, with a DeprecationWarning naming it; the gym env too."""
+    from mol_torchrl.envs import QuadrupedGymEnv
+    from mol_torchrl.envs.model import DEFAULT_MODEL
+
+    with pytest.warns(DeprecationWarning, match=r"QuadrupedEnv\(control_period=..., model_path=...\) is deprecated"):
+        old = QuadrupedEnv(4, control_period=0.1, model_path=DEFAULT_MODEL, seed=0)
+    new = QuadrupedEnv(4, robot=DEFAULT_MODEL, config=QuadrupedConfig(control_period=0.1), seed=0)
+    assert old.config == new.config and old.robot.model_path == new.robot.model_path
+    torch.manual_seed(0)
+    a = old.rollout(5, break_when_any_done=False)
+    torch.manual_seed(0)
+    b = new.rollout(5, break_when_any_done=False)
+    assert torch.equal(a["next", "observation"], b["next", "observation"])
+    with pytest.warns(DeprecationWarning, match=r"QuadrupedGymEnv\(episode_steps=...\) is deprecated"):
+        gym_env = QuadrupedGymEnv(episode_steps=7)
+    assert gym_env.config == QuadrupedGymEnv(config=QuadrupedConfig(episode_steps=7)).config
 
 
 def test_model_with_other_than_12_actuators_is_refused(tmp_path):
@@ -179,7 +201,7 @@ def test_model_with_other_than_12_actuators_is_refused(tmp_path):
     xml = re.sub(r'\s+ctrl="[^"]*"', "", xml)  # the keyframe's 12 controls would not compile
     path.write_text(xml)
     with pytest.raises(ValueError, match="has 11 actuators; expected 12"):
-        QuadrupedEnv(1, model_path=path)
+        QuadrupedEnv(1, robot=path)
 
 
 def test_bad_actions_are_refused_clearly():
@@ -210,8 +232,9 @@ def test_other_model_through_a_joint_mapping(tmp_path):
     path = tmp_path / "renamed.xml"
     path.write_text(xml)
     with pytest.raises(ValueError, match="no joint named"):
-        QuadrupedEnv(2, model_path=path)
-    env = QuadrupedEnv(2, "limited", model_path=path, joint_names=joints, foot_geoms=feet, keyframe="home", seed=0)
+        QuadrupedEnv(2, robot=path)
+    robot = Robot("renamed", path, joint_names=tuple(joints), foot_geoms=tuple(feet), keyframe="home")
+    env = QuadrupedEnv(2, "limited", robot=robot, seed=0)
     check_env_specs(env)
     ref = QuadrupedEnv(2, "limited", seed=0)
     env.set_seed(0)  # check_env_specs drew reset noise from env's generator

@@ -40,7 +40,7 @@ def trained(run: Path, num_envs: int, seed: int):
     """The run's env and its trained actor's deterministic collection path."""
     cfg = RunDir(run).config(resume=False)
     env = make_env(cfg, num_envs, seed=seed)
-    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
+    actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.ppo.std, init_std=cfg.ppo.init_std)
     Checkpoint(policy=actor).load(CheckpointRotation(run / "checkpoints", keep_last=2).latest(), components=["policy"])
     return env, collection_policy(actor)
 

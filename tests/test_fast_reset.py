@@ -11,7 +11,7 @@ from torchrl.collectors import Collector
 from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from mol_torchrl.envs import FastResetEnv, QuadrupedEnv, Robustness
+from mol_torchrl.envs import FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.task import CommandSpace, FixedCommands, UniformCommands, VelocityCommand, velocity_command_of
 from mol_torchrl.viz import TrackedStates
 
@@ -23,7 +23,8 @@ def make_env(fast: bool, source: str = "uniform", seed: int = 0, episode_steps: 
     """The same env built on the fast path or on TorchRL's; ``unstable_env`` runs at a timestep far
     past stable (its simulation blows up again and again); short episodes and full-range random
     actions make resets frequent (truncations, falls and instabilities together)."""
-    base = QuadrupedEnv(N, seed=seed, episode_steps=episode_steps, robustness=robustness, nthread=1)
+    config = QuadrupedConfig(episode_steps=episode_steps, robustness=robustness or Robustness())
+    base = QuadrupedEnv(N, config=config, seed=seed, nthread=1)
     if unstable_env is not None:
         base.sim.batch.expand("opt.timestep")[unstable_env] = 0.2
     commands = (UniformCommands(CommandSpace(), seed=seed + 1) if source == "uniform"

@@ -9,7 +9,7 @@ from gymnasium.utils.env_checker import check_env
 from torchrl.envs import TransformedEnv
 
 from mol_torchrl import ENV_ID
-from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv
+from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.task import FixedCommands, TrackingRewardConfig, UniformCommands, VelocityCommand
 
 
@@ -64,8 +64,8 @@ def test_gym_env_seeds_its_commands_like_the_torchrl_source():
 
 def test_gym_env_shares_physics_with_the_batched_env():
     """Same action sequence, same start: the single gym env and env 0 of QuadrupedEnv agree exactly."""
-    gym_env = gymnasium.make(ENV_ID, scenario="limited", reset_noise=0.0).unwrapped
-    batched = QuadrupedEnv(1, "limited", reset_noise=0.0)
+    gym_env = gymnasium.make(ENV_ID, scenario="limited", config=QuadrupedConfig(reset_noise=0.0)).unwrapped
+    batched = QuadrupedEnv(1, "limited", config=QuadrupedConfig(reset_noise=0.0))
     obs, _ = gym_env.reset(seed=0, options={"command": [0.5, 0.0, 0.0]})
     td = batched.reset()
     np.testing.assert_array_equal(obs[:OBSERVATION_DIM], td["observation"][0].numpy())
@@ -79,7 +79,7 @@ def test_gym_env_shares_physics_with_the_batched_env():
 
 
 def test_gym_env_episode_ends_by_truncation_at_episode_steps():
-    env = gymnasium.make(ENV_ID, episode_steps=20)
+    env = gymnasium.make(ENV_ID, config=QuadrupedConfig(episode_steps=20))
     env.reset(seed=0)
     for _ in range(20):
         *_, terminated, truncated, _ = env.step(np.zeros(12, dtype=np.float32))

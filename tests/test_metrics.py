@@ -7,7 +7,7 @@ from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import step_mdp
 
 from mol_torchrl.curriculum import CommandSpace
-from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
 from mol_torchrl.task import VelocityCommand
 
@@ -63,7 +63,8 @@ def test_evaluate_counts_zero_velocity_after_a_fall():
         action[0] = 1.0
         return td.set("action", action)
 
-    make = lambda: TransformedEnv(QuadrupedEnv(2, seed=0, episode_steps=steps), VelocityCommand())  # noqa: E731
+    config = QuadrupedConfig(episode_steps=steps)
+    make = lambda: TransformedEnv(QuadrupedEnv(2, config=config, seed=0), VelocityCommand())  # noqa: E731
     result = evaluate(flail_or_stand, make(), commands)
 
     twin = make()

@@ -1,7 +1,6 @@
 """recipes/ppo_mol.py end to end: smoke runs of every curriculum, scenario and flag, outputs, bad
 configs (kills and resumes: tests/test_resume.py)."""
 
-import dataclasses
 import json
 import shlex
 import subprocess
@@ -164,7 +163,7 @@ def test_smoke_with_each_flag(tmp_path, flags):
     completes: metrics.json, the plots and a checkpoint, smoke's 48 simulations."""
     pairs = dict(zip(flags[::2], flags[1::2]))
     assert len(pairs) * 2 == len(flags) and pairs
-    smoke_config = dataclasses.asdict(parse_config(["--preset", "smoke"]))
+    smoke_config = parse_config(["--preset", "smoke"]).flags()
     metrics = short_smoke(tmp_path, *flags)
     config = json.loads((tmp_path / "config.json").read_text())
     for flag, value in pairs.items():
@@ -186,24 +185,30 @@ def test_smoke_every_scenario(tmp_path, scenario):
 
 def test_paper_preset_settings():
     cfg = parse_config(["--preset", "paper"])
-    paper = (cfg.control_period, cfg.std, cfg.init_std, cfg.advantage, cfg.reward)
+    env, ppo = cfg.env, cfg.ppo
+    paper = (env.control_period, ppo.std, ppo.init_std, ppo.advantage, cfg.reward.kind)
     assert paper == (0.1, "fixed", 0.5, "nstep", "paper")
-    assert (cfg.total_simulations, cfg.lr, cfg.lr_late, cfg.lr_drop_at, cfg.gamma, cfg.clip) == (
+    assert (cfg.total_simulations, ppo.lr, ppo.lr_late, ppo.lr_drop_at, ppo.gamma, ppo.clip) == (
         45_000, 3e-4, 1e-4, 30_000, 0.99, 0.2)
-    assert (cfg.rollouts_per_generation, cfg.updates_per_rollout, cfg.num_envs, cfg.episode_steps) == (6, 2, 50, 400)
+    assert (ppo.rollouts_per_generation, ppo.updates_per_rollout, env.num_envs, env.episode_steps) == (6, 2, 50, 400)
     default = parse_config([])
-    assert (default.control_period, default.std, default.reward) == (0.02, "learned", "exp_kernel")
+    assert (default.env.control_period, default.ppo.std, default.reward.kind) == (0.02, "learned", "exp_kernel")
 
 
 @pytest.mark.parametrize(
     "args, message",
     [
-        (["--curriculum", "cmaes"], "--curriculum 'cmaes': expected one of"),
+        (["--curriculum", "cmaes"], "--curriculum 'cmaes': 'cmaes' is not one of"),
         (["--total-simulations", "-5"], "--total-simulations -5: expected a positive budget"),
         (["--seed", "-3"], "--seed -3: expected a non-negative integer"),
         (["--rollouts-per-generation", "0"], "--rollouts-per-generation 0: expected >= 1"),
         (["--updates-per-rollout", "0"], "--updates-per-rollout 0: expected >= 1"),
-        (["--scenario", "uphill"], "--scenario 'uphill'"),
+        (["--scenario", "uphill"], "--scenario 'uphill': expected one of nominal, limited, back, run."),
+        (["--num-envs", "many"], "--num-envs 'many': expected an integer"),
+        (["--crossover", "0.5,x,0"], "--crossover '0.5,x,0': expected comma-separated numbers"),
+        (["--control-period", "0.013"], "--control-period 0.013: must be a positive multiple of timestep=0.005"),
+        (["--fall-penalty", "nan"], "--fall-penalty nan: expected a finite number >= 0"),
+        (["--friction", "1"], "--friction '1.0': expected 'low,high' (two numbers)"),
         (["--preset", "huge"], "--preset 'huge'"),
     ],
 )
@@ -276,23 +281,38 @@ def test_grid_reevaluation_under_a_runs_training_perturbations(tmp_path):
     assert refused.returncode == 2 and "has no robustness option on" in refused.stderr
 
 
-def test_help_gives_every_flag_a_meaning_and_its_default(capsys):
-    """``--help`` reads the config's own field comments: every flag has a meaning, its default and,
-    for a choice, the choices."""
+def test_help_gives_every_flag_a_meaning_and_its_default(capsys, monkeypatch):
+    """``--help`` (tyro's, from the config's own field comments): every flag, each with a meaning,
+    its default and, for a choice, the choices."""
+    from mol_torchrl.run.config import flags
+
+    monkeypatch.setenv("COLUMNS", "110")  # one panel a row: a wrapped line continues on the next
     with pytest.raises(SystemExit) as exit_info:
         parse_config(["--help"])
     assert exit_info.value.code == 0
-    text = " ".join(capsys.readouterr().out.split())
-    assert "(undocumented)" not in text
-    for flag in ("--curriculum", "--episode-steps", "--lr-drop-at", "--rerun", "--friction"):
-        assert flag in text
-    assert "nominal | limited | back | run: the paper's four command spaces (default: 'nominal')" in text
+    text = " ".join(capsys.readouterr().out.replace("│", " ").split())
+    for name in flags():
+        flag = f"--{name.replace('_', '-')}"
+        start = text.index(flag + (" " if name not in ("compile", "resume") else ","))
+        meaning = text[start:text.index("(default:", start)].split()[2:]  # less the flag and its metavar
+        assert len(meaning) >= 3 and not any(word.startswith("--") for word in meaning[:1]), (flag, meaning)
+    assert "--scenario {nominal,limited,back,run} the paper's four command spaces (default: nominal)" in text
     assert "control steps of a simulation (>= 2) (default: 400)" in text
-    assert "smoke, quick, paper" in text
+    assert "--preset {None,smoke,quick,paper}" in text
+    assert "--compile, --no-compile" in text
 
 
 def test_a_refusal_names_the_flag_the_user_gave(capsys):
     """``--episode-steps 0`` is refused as itself, not as the minibatches it leaves no room for."""
     with pytest.raises(SystemExit):
         parse_config(["--episode-steps", "0"])
-    assert "--episode-steps 0: expected >= 2" in capsys.readouterr().err
+    assert "--episode-steps 0: must be a positive integer" in capsys.readouterr().err
+
+
+def test_every_recipe_says_its_version(capsys):
+    """``--version``: the package metadata's version (pyproject.toml, the one place it is written)."""
+    from importlib.metadata import version
+
+    for script in ("recipes/ppo_mol.py", "recipes/compare.py", "recipes/play.py", "recipes/export.py"):
+        done = subprocess.run([sys.executable, str(ROOT / script), "--version"], capture_output=True, text=True)
+        assert done.returncode == 0 and f"(mol_torchrl {version('mol_torchrl')})" in done.stdout, (script, done)

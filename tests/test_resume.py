@@ -16,7 +16,7 @@ from hypothesis import strategies as st
 from scripts import load
 from torchrl.checkpoint import CheckpointRotation
 
-from mol_torchrl.run import CLI
+from mol_torchrl.run import parse_config
 
 ppo_mol = load("recipes/ppo_mol.py")
 
@@ -70,7 +70,7 @@ def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
     capsys.readouterr()
     assert "holds no run" in refused(capsys, ["--out", str(tmp_path / "nothing"), "--resume"])
     (tmp_path / "empty").mkdir()
-    (tmp_path / "empty" / "config.json").write_text(json.dumps(CLI.given(["--preset", "smoke"])))
+    (tmp_path / "empty" / "config.json").write_text(json.dumps(parse_config(["--preset", "smoke"]).flags()))
     assert "holds no checkpoint" in refused(capsys, ["--out", str(tmp_path / "empty"), "--resume"])
 
 
@@ -190,7 +190,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
         (["--gamma", "1.5"], "--gamma 1.5: expected a discount in (0, 1]"),
         (["--lr", "nan"], "--lr nan: expected a finite number > 0"),
         (["--lr", "abc"], "--lr 'abc': expected a number"),
-        (["--control-period", "0.003"], "--control-period 0.003: expected a positive multiple"),
+        (["--control-period", "0.003"], "--control-period 0.003: must be a positive multiple of timestep=0.005"),
         (["--lmbda", "0"], "--lmbda 0.0: expected a GAE lambda in (0, 1]"),
         (["--init-std", "-1"], "--init-std -1.0: expected a finite number > 0"),
         (["--clip", "inf"], "--clip inf: expected a finite number > 0"),
@@ -199,7 +199,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
         (["--mutation", "1.5,0.6,0.4"], "--mutation '1.5,0.6,0.4': expected values in [0, 1]"),
         (["--schedule-at", "0,50"], "expected one value per --schedule-at (2)"),
         (["--schedule-at", "0,100,50"], "strictly increasing"),
-        (["--curriculum", "nsga2+faster"], "--curriculum 'nsga2+faster': expected one of"),
+        (["--curriculum", "nsga2+faster"], "--curriculum 'nsga2+faster': unknown variant 'faster'; expected one of"),
         (["--threads", "-1"], "--threads -1: expected >= 0"),
         (["--num-envs", "2.5"], "--num-envs '2.5': expected an integer"),
     ],

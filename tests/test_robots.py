@@ -1,6 +1,7 @@
 """Robots by name or path: Menagerie's Go2 with its motors made position servos stands, keeps its
 scenarios' joints confined and trains; a model whose actuators are not position servos is refused."""
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -60,8 +61,7 @@ def test_a_model_with_torque_motors_is_refused_naming_them(tmp_path):
     motor_model.write_text(spec.to_xml())
     robot = get_robot("go2")
     with pytest.raises(ValueError, match=r"not position servos: \['FL_hip', 'FL_thigh', 'FL_calf', 'FR_hip'"):
-        QuadrupedEnv(1, model_path=motor_model, joint_names=robot.joint_names, actuator_names=robot.actuator_names,
-                     foot_geoms=robot.foot_geoms, keyframe="home")
+        QuadrupedEnv(1, robot=dataclasses.replace(robot, model_path=motor_model, servo_gains=None))
     with pytest.raises(ValueError, match="robot='cheetah': expected one of"):
         get_robot("cheetah")
 

@@ -8,7 +8,7 @@ import pytest
 import torch
 from scripts import load
 
-from mol_torchrl.envs import QuadrupedEnv, Robustness
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES
 from mol_torchrl.envs.physics import COLUMNS
 
@@ -24,7 +24,8 @@ def zeros(n):
 
 def test_friction_is_scaled_per_env_at_reset_within_its_range_and_seeded():
     nominal = QuadrupedEnv(1, seed=0).quadruped.mj.geom_friction[:, 0]
-    envs = [QuadrupedEnv(64, seed=s, robustness=Robustness(friction=(0.5, 1.5))) for s in (3, 3, 4)]
+    config = QuadrupedConfig(robustness=Robustness(friction=(0.5, 1.5)))
+    envs = [QuadrupedEnv(64, config=config, seed=s) for s in (3, 3, 4)]
     scales = []
     for env in envs:
         env.reset()
@@ -40,8 +41,8 @@ def test_friction_is_scaled_per_env_at_reset_within_its_range_and_seeded():
 
 
 def test_added_mass_is_on_the_base_and_a_heavier_robot_stands_lower():
-    light = QuadrupedEnv(8, seed=0, robustness=Robustness(added_mass=(0.0, 0.0)))
-    heavy = QuadrupedEnv(8, seed=0, robustness=Robustness(added_mass=(4.0, 4.0)))
+    light = QuadrupedEnv(8, seed=0, config=QuadrupedConfig(robustness=Robustness(added_mass=(0.0, 0.0))))
+    heavy = QuadrupedEnv(8, seed=0, config=QuadrupedConfig(robustness=Robustness(added_mass=(4.0, 4.0))))
     base = heavy.quadruped.base_body_id
     heights = []
     for env in (light, heavy):
@@ -57,9 +58,9 @@ def test_pushes_kick_the_base_every_k_steps_and_only_then():
     """A pushed simulation and a plain twin start every step from the same state (copied over),
     so the gap after each step is that step's kick alone: horizontal base velocity, after steps
     10, 20 and 30 only, fresh draws each time, within the bound."""
-    kwargs = dict(seed=0, reset_noise=0.0)
-    pushed = QuadrupedEnv(4, robustness=Robustness(push_every=10, push_velocity=0.5), **kwargs).sim
-    plain = QuadrupedEnv(4, **kwargs).sim
+    pushes = Robustness(push_every=10, push_velocity=0.5)
+    pushed = QuadrupedEnv(4, config=QuadrupedConfig(reset_noise=0.0, robustness=pushes), seed=0).sim
+    plain = QuadrupedEnv(4, config=QuadrupedConfig(reset_noise=0.0), seed=0).sim
     pushed.reset(), plain.reset()
     action = np.zeros((4, 12))
     kicks = {}
@@ -81,9 +82,10 @@ def test_pushes_kick_the_base_every_k_steps_and_only_then():
 
 
 def test_observation_noise_has_legged_gyms_scales_and_spares_the_true_state():
-    kwargs = dict(seed=0, reset_noise=0.0)
-    clean = QuadrupedEnv(256, **kwargs).rollout(5, zeros(256), break_when_any_done=False)
-    noisy = QuadrupedEnv(256, robustness=Robustness(observation_noise=1.0), **kwargs).rollout(
+    noise = Robustness(observation_noise=1.0)
+    clean = QuadrupedEnv(256, config=QuadrupedConfig(reset_noise=0.0), seed=0).rollout(
+        5, zeros(256), break_when_any_done=False)
+    noisy = QuadrupedEnv(256, config=QuadrupedConfig(reset_noise=0.0, robustness=noise), seed=0).rollout(
         5, zeros(256), break_when_any_done=False)
     for key in ("velocity", "base_height", "joint_pos"):  # the true state: the physics is untouched
         assert torch.equal(noisy["next", key], clean["next", key]), key
@@ -109,7 +111,7 @@ def test_a_run_with_every_option_resumes_to_the_uninterrupted_result(tmp_path):
 
 def test_a_partial_reset_redraws_only_the_reset_envs_and_leaves_the_others_alone():
     options = Robustness(friction=(0.5, 1.5), added_mass=(-1.0, 3.0))
-    twins = [QuadrupedEnv(4, seed=7, robustness=options) for _ in range(2)]
+    twins = [QuadrupedEnv(4, seed=7, config=QuadrupedConfig(robustness=options)) for _ in range(2)]
     for env in twins:
         env.reset()
         for _ in range(5):
@@ -125,5 +127,5 @@ def test_a_partial_reset_redraws_only_the_reset_envs_and_leaves_the_others_alone
             env.sim.step(np.zeros((4, 12)))
     assert np.array_equal(reset.sim.qpos[1:], untouched.sim.qpos[1:])  # the others' physics, bit for bit
     with pytest.raises(ValueError, match="the base weighs"):
-        QuadrupedEnv(1, robustness=Robustness(added_mass=(-50.0, 0.0)))
+        QuadrupedEnv(1, config=QuadrupedConfig(robustness=Robustness(added_mass=(-50.0, 0.0))))
 

@@ -15,18 +15,18 @@ from mol_torchrl.run import SCHEMA_VERSION, Config, FinalMetrics, RolloutRecord,
 def test_open_refuses_what_is_not_a_run(tmp_path):
     with pytest.raises(Refusal, match="no config.json found in it or two levels above"):
         RunDir.open(tmp_path / "nowhere" / "checkpoints" / "x")
-    (tmp_path / "config.json").write_text(json.dumps(dataclasses.asdict(Config(out=str(tmp_path)))))
+    (tmp_path / "config.json").write_text(json.dumps(Config.from_flags(out=str(tmp_path)).flags()))
     with pytest.raises(Refusal, match="the run holds no checkpoint yet"):
         RunDir.open(tmp_path)
 
 
 def test_prepare_records_where_the_run_started_and_the_config_reads_back(tmp_path):
-    cfg = Config(out=str(tmp_path / "run"), seed=7)
+    cfg = Config.from_flags(out=str(tmp_path / "run"), seed=7)
     run_dir = RunDir.prepare(cfg)
     assert run_dir.config() == cfg
     records = run_dir.records()
     assert records["resumed"] == [] and "commit" in records["provenance"]
-    resumed = RunDir.prepare(dataclasses.replace(cfg, resume=True))
+    resumed = RunDir.prepare(cfg.with_flags(resume=True))
     assert resumed.records()["provenance"] == records["provenance"] and len(resumed.records()["resumed"]) == 1
 
 

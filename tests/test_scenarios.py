@@ -5,13 +5,13 @@ import math
 import pytest
 import torch
 
-from mol_torchrl.envs import JOINT_NAMES, SCENARIOS, QuadrupedEnv, Scenario, get_scenario
+from mol_torchrl.envs import JOINT_NAMES, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Scenario, get_scenario
 
 ONE_DEGREE = math.radians(1.0)
 
 
 def random_rollout(scenario, steps=150, num_envs=16, control_period=0.02):
-    env = QuadrupedEnv(num_envs, scenario, seed=0, control_period=control_period)
+    env = QuadrupedEnv(num_envs, scenario, seed=0, config=QuadrupedConfig(control_period=control_period))
     g = torch.Generator().manual_seed(0)
     td = env.reset()
     stand = torch.as_tensor(env.quadruped.stand, dtype=torch.float32)

@@ -11,7 +11,7 @@ from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from mol_torchrl.curriculum import CommandSpace
-from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.task import (
     REWARD_TERMS,
     FixedCommands,
@@ -131,7 +131,7 @@ def test_reward_is_the_tracking_reward_of_command_and_state():
 def test_episode_statistics_compose_with_torchrl_transforms():
     """Episode return and length: TorchRL's RewardSum and StepCounter on top of the task."""
     env = TransformedEnv(
-        QuadrupedEnv(3, seed=0, episode_steps=25),
+        QuadrupedEnv(3, seed=0, config=QuadrupedConfig(episode_steps=25)),
         VelocityCommand(FixedCommands(torch.tensor([[0.5, 0, 0], [0, 0, 0], [0, 0, 0.5]]))),
     )
     env.append_transform(RewardSum())

@@ -11,7 +11,7 @@ pytest.importorskip("warp")
 
 from scripts import load
 
-from mol_torchrl.envs import QuadrupedEnv
+from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 
 # float32 (warp) against float64 (MuJoCo C) over 50 control steps (1 s, 200 physics steps) of
 # gait-like targets, one robot falling: measured max gap 4.7e-6 here; contacts can amplify
@@ -91,7 +91,8 @@ def test_robustness_options_are_refused_on_the_warp_backend():
     from mol_torchrl.envs import Robustness
 
     with pytest.raises(ValueError, match="push_every=10.*WarpQuadrupedSim has no robustness options"):
-        QuadrupedEnv(2, backend="warp", device="cpu", robustness=Robustness(push_every=10, push_velocity=0.5))
+        pushes = QuadrupedConfig(robustness=Robustness(push_every=10, push_velocity=0.5))
+        QuadrupedEnv(2, config=pushes, backend="warp", device="cpu")
 
 
 def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):

@@ -69,10 +69,10 @@ class CurriculumCollector:
         >>> from torchrl.envs import TransformedEnv
         >>> from mol_torchrl.collectors import CurriculumCollector
         >>> from mol_torchrl.curriculum import NSGA2Curriculum
-        >>> from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedEnv
+        >>> from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
         >>> from mol_torchrl.ppo import collection_policy, make_actor_critic
         >>> from mol_torchrl.task import CommandSpace, VelocityCommand
-        >>> env = TransformedEnv(QuadrupedEnv(4, seed=0, episode_steps=20), VelocityCommand())
+        >>> env = TransformedEnv(QuadrupedEnv(4, config=QuadrupedConfig(episode_steps=20), seed=0), VelocityCommand())
         >>> actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM)
         >>> collector = CurriculumCollector(env, collection_policy(actor), NSGA2Curriculum(CommandSpace(), 4, seed=0),
         ...                                 rollouts_per_generation=2, total_rollouts=2)

@@ -1,12 +1,14 @@
 """Quadruped envs: the batched TorchRL env over one simulator contract (CPU and warp backends), its
-configuration, scenarios and model. (The gymnasium env, which adds the task, is in mol_torchrl.task.)"""
+configuration, scenarios, robots and model, and the single gymnasium env over the same physics and
+task (``QuadrupedGymEnv``, imported on first use: it is the one env module that needs the task's
+objects, and ``import mol_torchrl.envs`` stays free of them)."""
 
 from mol_torchrl.envs.config import QuadrupedConfig, Robustness, substeps_for
 from mol_torchrl.envs.fast_reset import FastResetEnv
 from mol_torchrl.envs.model import JOINT_NAMES, LEGS, QuadrupedModel, load_quadruped
 from mol_torchrl.envs.physics import QuadrupedSim, Simulator, make_simulator
 from mol_torchrl.envs.quadruped import BACKENDS, OBSERVATION_DIM, OBSERVATION_LAYOUT, QuadrupedEnv
-from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot
+from mol_torchrl.envs.robots import ROBOTS, Robot, get_robot, resolve
 from mol_torchrl.envs.scenarios import SCENARIOS, Scenario, get_scenario
 
 __all__ = [
@@ -18,6 +20,7 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "QuadrupedConfig",
     "QuadrupedEnv",
+    "QuadrupedGymEnv",
     "QuadrupedModel",
     "QuadrupedSim",
     "Robustness",
@@ -30,5 +33,14 @@ __all__ = [
     "get_scenario",
     "load_quadruped",
     "make_simulator",
+    "resolve",
     "substeps_for",
 ]
+
+
+def __getattr__(name: str):
+    if name == "QuadrupedGymEnv":
+        from mol_torchrl.envs.gym_env import QuadrupedGymEnv
+
+        return QuadrupedGymEnv
+    raise AttributeError(f"module 'mol_torchrl.envs' has no attribute {name!r}")

@@ -88,20 +88,22 @@ class QuadrupedConfig:
             largest stable step: ``benchmarks/timestep_stability.py``); ``control_period`` must be
             a multiple of it.
         episode_steps: control steps before truncation.
-        action_scale: radians of position target per unit of action around the standing pose.
+        action_scale: radians of position target per unit of action around the standing pose
+            (None: the robot's; the env resolves it).
         reset_noise: half-width of the uniform reset noise on joint angles (rad) and all velocities.
         fall_tilt_degrees: a tilt of the base's up axis beyond this ends the episode.
-        fall_height: a base below this height (m) ends the episode; a base contact always does.
+        fall_height: a base below this height (m) ends the episode; a base contact always does
+            (None: the robot's).
         robustness: the sim-to-real options (:class:`Robustness`; off by default).
     """
 
     control_period: float = 0.02
     timestep: float = 0.005
     episode_steps: int = 400
-    action_scale: float = 0.5
+    action_scale: float | None = None  # None: the robot's (robots.py)
     reset_noise: float = 0.05
     fall_tilt_degrees: float = 60.0
-    fall_height: float = 0.12
+    fall_height: float | None = None  # None: the robot's
     robustness: Robustness = Robustness()
 
     def __post_init__(self):
@@ -112,7 +114,7 @@ class QuadrupedConfig:
             raise ValueError(f"fall_tilt_degrees={self.fall_tilt_degrees} must lie in (0, 180].")
         for name in ("action_scale", "reset_noise", "fall_height"):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value >= 0):
+            if value is not None and not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{name}={value}: expected a finite value >= 0.")
 
     @property

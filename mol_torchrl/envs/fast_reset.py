@@ -22,9 +22,9 @@ It falls back to TorchRL's path for anything it does not know: a transform that 
 Examples:
     >>> import torch
     >>> from torchrl.envs import TransformedEnv
-    >>> from mol_torchrl.envs import FastResetEnv, QuadrupedEnv
+    >>> from mol_torchrl.envs import FastResetEnv, QuadrupedConfig, QuadrupedEnv
     >>> from mol_torchrl.task import VelocityCommand
-    >>> env = FastResetEnv(QuadrupedEnv(4, seed=0, episode_steps=5), VelocityCommand())
+    >>> env = FastResetEnv(QuadrupedEnv(4, config=QuadrupedConfig(episode_steps=5), seed=0), VelocityCommand())
     >>> env.fast_reset_applies, env.rollout(12, break_when_any_done=False)["next", "done"].sum().item()
     (True, 8)
 """

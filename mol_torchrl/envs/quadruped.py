@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Sequence
 from pathlib import Path
 
 import torch
@@ -12,10 +11,9 @@ from torchrl.data import Binary, Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase
 
 from mol_torchrl.array_namespace import to_torch, xp
-from mol_torchrl.envs.config import QuadrupedConfig, Robustness
-from mol_torchrl.envs.model import load_quadruped
+from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, make_simulator
-from mol_torchrl.envs.robots import Robot, robot_and_config
+from mol_torchrl.envs.robots import Robot, load_robot, resolve
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 
 # the policy's observation: the first features of QuadrupedSim.features_block()
@@ -50,20 +48,17 @@ class QuadrupedEnv(EnvBase):
             physics, observations and flags stay on the device as torch tensors; needs the
             ``warp`` extra).
         robot: ``"quadruped"`` (ours, default), ``"go2"`` (Menagerie's Unitree Go2), an MJCF's
-            path or a :class:`~mol_torchrl.envs.robots.Robot`: the model and its constants
-            (action scale, fall height, ``env.nominal_height`` for the reward).
-        model_path: another 12-DoF quadruped MJCF (see ``model.py`` for the naming contract);
-            overrides ``robot``'s model.
-        control_period, timestep, episode_steps, action_scale, reset_noise, fall_tilt_degrees,
-            fall_height: the :class:`~mol_torchrl.envs.QuadrupedConfig` fields, whose defaults
-            these are (``env.config`` holds them); ``action_scale`` and ``fall_height`` default
-            to the robot's.
-        robustness: sim-to-real options (:class:`~mol_torchrl.envs.config.Robustness`: friction and
-            base-mass randomisation at reset, pushes, observation noise; off by default; cpu
-            backend).
+            path (see ``model.py`` for the naming contract) or a
+            :class:`~mol_torchrl.envs.robots.Robot` (a model with other names): the model and its
+            constants (action scale, fall height, ``env.nominal_height`` for the reward).
+        config: a :class:`~mol_torchrl.envs.QuadrupedConfig`: control period, timestep, episode
+            length, action scale, reset noise, fall rule and the sim-to-real options
+            (:class:`~mol_torchrl.envs.config.Robustness`, cpu backend); default
+            ``QuadrupedConfig()``, whose ``action_scale`` and ``fall_height`` are the robot's.
+            ``env.config`` holds it resolved.
         nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
-        joint_names, actuator_names, foot_geoms, keyframe: a mapping for models that do not
-            follow our naming.
+        **legacy: the keywords of the config and the robot the env took before ``config`` and
+            ``robot`` held them (``control_period=0.1``, ``model_path=...``): deprecated, they warn.
 
     Output keys: ``observation`` [45] (see ``OBSERVATION_LAYOUT``), and for rewards and metrics
     ``velocity`` (vx, vy in the body frame, yaw rate), ``base_height``, ``up``, ``joint_pos``
@@ -88,24 +83,13 @@ class QuadrupedEnv(EnvBase):
         num_envs: int = 1,
         scenario: str | Scenario = "nominal",
         *,
+        robot: str | Path | Robot = "quadruped",
+        config: QuadrupedConfig | None = None,
         seed: int | None = None,
         device: torch.device | str = "cpu",
         backend: str = "cpu",
-        robot: str | Path | Robot = "quadruped",
-        model_path: str | Path | None = None,
-        control_period: float = QuadrupedConfig.control_period,
-        timestep: float = QuadrupedConfig.timestep,
-        episode_steps: int = QuadrupedConfig.episode_steps,
-        action_scale: float | None = None,
-        reset_noise: float = QuadrupedConfig.reset_noise,
-        fall_tilt_degrees: float = QuadrupedConfig.fall_tilt_degrees,
-        fall_height: float | None = None,
-        robustness: Robustness | None = None,
         nthread: int | None = None,
-        joint_names: Sequence[str] | None = None,
-        actuator_names: Sequence[str] | None = None,
-        foot_geoms: Sequence[str] | None = None,
-        keyframe: str | int | None = None,
+        **legacy,
     ):
         if isinstance(num_envs, bool) or not isinstance(num_envs, int) or num_envs <= 0:
             raise ValueError(f"num_envs={num_envs!r} must be a positive integer.")
@@ -113,24 +97,13 @@ class QuadrupedEnv(EnvBase):
             raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
         if torch.device(device).type == "cuda" and not torch.cuda.is_available():
             raise RuntimeError(f"device={str(device)!r}: torch sees no CUDA device; use device='cpu'.")
-        self.robot, self.config = robot_and_config(
-            robot, model_path, control_period=control_period, timestep=timestep, episode_steps=episode_steps,
-            action_scale=action_scale, reset_noise=reset_noise, fall_tilt_degrees=fall_tilt_degrees,
-            fall_height=fall_height, robustness=robustness)
+        # stacklevel 4: past EnvBase's metaclass, to the caller
+        self.robot, self.config = resolve(robot, config, "QuadrupedEnv", legacy, stacklevel=4)
         super().__init__(device=device, batch_size=torch.Size([num_envs]))
         self.scenario = get_scenario(scenario)
         self.num_envs = num_envs
-        self.control_period, self.episode_steps = control_period, episode_steps
-        self.quadruped = load_quadruped(
-            self.robot.model_path,
-            scenario=self.scenario,
-            timestep=timestep,
-            joint_names=joint_names or self.robot.joint_names,
-            actuator_names=actuator_names or self.robot.actuator_names,
-            foot_geoms=foot_geoms or self.robot.foot_geoms,
-            keyframe=self.robot.keyframe if keyframe is None else keyframe,
-            servo_gains=self.robot.servo_gains,
-        )
+        self.control_period, self.episode_steps = self.config.control_period, self.config.episode_steps
+        self.quadruped = load_robot(self.robot, self.scenario, self.config)
         # the base height the task's height penalty measures from: the robot's, else its keyframe's
         self.nominal_height = self.robot.nominal_height or self.quadruped.nominal_height
         self.backend = backend

@@ -19,11 +19,12 @@ Examples:
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
 from mol_torchrl.envs.config import QuadrupedConfig
-from mol_torchrl.envs.model import ASSETS, DEFAULT_MODEL
+from mol_torchrl.envs.model import ASSETS, DEFAULT_MODEL, load_quadruped
 
 _GO2_LEGS, _GO2_PARTS = ("FL", "FR", "RL", "RR"), ("hip", "thigh", "calf")  # Go2's names, canonical order
 
@@ -90,16 +91,43 @@ def get_robot(robot: str | Path | Robot) -> Robot:
     raise ValueError(f"robot={str(robot)!r}: expected one of {sorted(ROBOTS)} or the path of an MJCF (.xml).")
 
 
-def robot_and_config(robot: str | Path | Robot, model_path: str | Path | None = None, *,
-                     action_scale: float | None = None, fall_height: float | None = None,
-                     **fields) -> tuple[Robot, QuadrupedConfig]:
-    """The robot (:func:`get_robot`; ``model_path``, if given, replaces its model file but keeps its
-    names and constants) and the :class:`QuadrupedConfig` of ``fields``, whose robot-specific
-    constants left as None (``action_scale``, ``fall_height``) are the robot's."""
-    robot = get_robot(robot)
-    if model_path is not None:
-        robot = dataclasses.replace(robot, model_path=Path(model_path))
-    config = QuadrupedConfig(action_scale=robot.action_scale if action_scale is None else action_scale,
-                             fall_height=robot.fall_height if fall_height is None else fall_height,
-                             **{k: v for k, v in fields.items() if v is not None})
-    return robot, config
+# the constructor keywords of the envs before ``config=`` and ``robot=`` held them (deprecated)
+LEGACY_CONFIG_KEYWORDS = ("control_period", "timestep", "episode_steps", "action_scale", "reset_noise",
+                          "fall_tilt_degrees", "fall_height", "robustness")
+LEGACY_ROBOT_KEYWORDS = ("model_path", "joint_names", "actuator_names", "foot_geoms", "keyframe")
+
+
+def resolve(robot: str | Path | Robot, config: QuadrupedConfig | None, owner: str = "QuadrupedEnv",
+            legacy: dict | None = None, stacklevel: int = 3) -> tuple[Robot, QuadrupedConfig]:
+    """The robot (:func:`get_robot`) and ``config`` (default: ``QuadrupedConfig()``) with the
+    robot's own constants where the config leaves them None (``action_scale``, ``fall_height``).
+
+    ``legacy``: the keywords the envs took before (``control_period=0.1``, ``model_path=...``),
+    folded into the config and the robot with a ``DeprecationWarning`` naming the new spelling."""
+    robot, config = get_robot(robot), config or QuadrupedConfig()
+    if legacy:
+        unknown = sorted(set(legacy) - set(LEGACY_CONFIG_KEYWORDS) - set(LEGACY_ROBOT_KEYWORDS))
+        if unknown:
+            raise TypeError(f"{owner}() got unexpected keyword arguments {unknown}.")
+        given = {k: v for k, v in legacy.items() if v is not None}
+        into_config = {k: v for k, v in given.items() if k in LEGACY_CONFIG_KEYWORDS}
+        into_robot = {k: v for k, v in given.items() if k in LEGACY_ROBOT_KEYWORDS}
+        warnings.warn(f"{owner}({', '.join(f'{k}=...' for k in given)}) is deprecated since 0.2: pass "
+                      "config=QuadrupedConfig(...) for the settings and robot=Robot(...) (or a name or an MJCF "
+                      "path) for the model; the keywords go after 0.2.", DeprecationWarning, stacklevel=stacklevel)
+        config = dataclasses.replace(config, **into_config)
+        if "model_path" in into_robot:
+            into_robot["model_path"] = Path(into_robot["model_path"])
+        robot = dataclasses.replace(robot, **{k: tuple(v) if k.endswith("names") or k == "foot_geoms" else v
+                                              for k, v in into_robot.items()})
+    return robot, dataclasses.replace(
+        config, action_scale=robot.action_scale if config.action_scale is None else config.action_scale,
+        fall_height=robot.fall_height if config.fall_height is None else config.fall_height)
+
+
+def load_robot(robot: Robot, scenario, config: QuadrupedConfig):
+    """The :class:`~mol_torchrl.envs.model.QuadrupedModel` of ``robot`` in ``scenario`` at the
+    config's timestep (what both envs simulate)."""
+    return load_quadruped(robot.model_path, scenario=scenario, timestep=config.timestep, joint_names=robot.joint_names,
+                          actuator_names=robot.actuator_names, foot_geoms=robot.foot_geoms, keyframe=robot.keyframe,
+                          servo_gains=robot.servo_gains)

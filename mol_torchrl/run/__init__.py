@@ -12,17 +12,18 @@ that drives them::
 """
 
 from mol_torchrl.run.build import EnvRNG, Progress, Run, build, make_curriculum, make_env, make_logger
+from mol_torchrl.run.cli import PROG, parse_config
 from mol_torchrl.run.config import (
     CHANGEABLE_ON_RESUME,
-    CLI,
     LOGGERS,
     PRESETS,
-    PROG,
     RECORDS,
     Config,
-    parse_config,
-    robustness,
-    schedules,
+    CurriculumSettings,
+    EnvSettings,
+    IOSettings,
+    PPOSettings,
+    RewardSettings,
     validate,
 )
 from mol_torchrl.run.measure import eval_draw_seed, evaluate_grid, evaluation_due, final_metrics, rollout_record
@@ -32,16 +33,20 @@ from mol_torchrl.run.views import log_to_viewer, write_figures
 
 __all__ = [
     "CHANGEABLE_ON_RESUME",
-    "CLI",
     "LOGGERS",
     "PRESETS",
     "PROG",
     "RECORDS",
     "SCHEMA_VERSION",
     "Config",
+    "CurriculumSettings",
+    "EnvSettings",
     "EnvRNG",
     "FinalMetrics",
+    "IOSettings",
+    "PPOSettings",
     "Progress",
+    "RewardSettings",
     "RolloutRecord",
     "Run",
     "RunDir",
@@ -57,9 +62,7 @@ __all__ = [
     "make_logger",
     "parse_config",
     "peak_rss_mb",
-    "robustness",
     "rollout_record",
-    "schedules",
     "validate",
     "write_atomically",
     "write_figures",

@@ -18,10 +18,10 @@ from torchrl.record.loggers import Logger, get_logger
 from mol_torchrl.collectors import CurriculumCollector
 from mol_torchrl.curriculum import CURRICULA, Curriculum, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
-from mol_torchrl.envs import OBSERVATION_DIM, FastResetEnv, QuadrupedEnv
+from mol_torchrl.envs import OBSERVATION_DIM, FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.metrics import command_grid
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
-from mol_torchrl.run.config import Config, robustness, schedules
+from mol_torchrl.run.config import Config
 from mol_torchrl.task import CommandSpace, TrackingRewardConfig, VelocityCommand
 from mol_torchrl.viz import RerunStream, TrackedStates
 
@@ -56,18 +56,21 @@ class Progress:
 
 
 def make_logger(cfg: Config, out: Path) -> Logger:
-    """TorchRL's logger of ``cfg.logger`` writing under ``out/logs`` (CSV: ``logs/scalars/*.csv``)."""
-    options = {"wandb_kwargs": {"project": "mol_torchrl", "dir": str(out), "config": dataclasses.asdict(cfg)}}
-    return get_logger(cfg.logger, logger_name=str(out), experiment_name="logs", **options)
+    """TorchRL's logger of ``cfg.io.logger`` writing under ``out/logs`` (CSV: ``logs/scalars/*.csv``)."""
+    options = {"wandb_kwargs": {"project": "mol_torchrl", "dir": str(out), "config": cfg.flags()}}
+    return get_logger(cfg.io.logger, logger_name=str(out), experiment_name="logs", **options)
 
 
 def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (), robust: bool = False
              ) -> TransformedEnv:
     """The env and its task; ``robust``: with the config's robustness options (the training env)."""
-    base = QuadrupedEnv(num_envs, cfg.scenario, seed=seed, control_period=cfg.control_period,
-                        episode_steps=cfg.episode_steps, device=cfg.device, backend=cfg.backend,
-                        robot=cfg.robot, robustness=robustness(cfg) if robust else None, nthread=cfg.threads or None)
-    reward = TrackingRewardConfig(kind=cfg.reward, fall_penalty=cfg.fall_penalty, nominal_height=base.nominal_height)
+    env_cfg = cfg.env
+    config = QuadrupedConfig(control_period=env_cfg.control_period, episode_steps=env_cfg.episode_steps,
+                             robustness=env_cfg.robustness() if robust else Robustness())
+    base = QuadrupedEnv(num_envs, env_cfg.scenario, robot=env_cfg.robot, config=config, seed=seed,
+                        device=env_cfg.device, backend=env_cfg.backend, nthread=env_cfg.threads or None)
+    reward = TrackingRewardConfig(kind=cfg.reward.kind, fall_penalty=cfg.reward.fall_penalty,
+                                  nominal_height=base.nominal_height)
     env = FastResetEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))  # TorchRL's partial reset, faster
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer
@@ -77,10 +80,10 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
 def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
     """The curriculum named by ``--curriculum``: the paper's (nsga2, moead, adr, random) or a MOL
     variant of one of them (``nsga2+magnitude``: see mol_torchrl.curriculum.variants)."""
-    name, variants = parse_curriculum(cfg.curriculum)
-    options = schedules(cfg) if name in ("nsga2", "moead") else {}
+    name, variants = parse_curriculum(cfg.curriculum.method)
+    options = cfg.curriculum.schedules() if name in ("nsga2", "moead") else {}
     options.update(variant_options(variants, space, name))
-    return CURRICULA[name](space, cfg.num_envs, seed=cfg.seed, device=cfg.device, **options)
+    return CURRICULA[name](space, cfg.env.num_envs, seed=cfg.seed, device=cfg.env.device, **options)
 
 
 @dataclass
@@ -113,7 +116,8 @@ class Run:
     def set_lr(self, simulations: int) -> None:
         """The paper's learning-rate schedule: ``lr`` until ``lr_drop_at`` simulations, then ``lr_late``."""
         for group in self.optim.param_groups:
-            group["lr"] = self.cfg.lr if simulations <= self.cfg.lr_drop_at else self.cfg.lr_late
+            ppo = self.cfg.ppo
+            group["lr"] = ppo.lr if simulations <= ppo.lr_drop_at else ppo.lr_late
 
     def close(self) -> None:
         """Stop the collector, the viewer and the logger (wandb: its file then holds every row)."""
@@ -126,24 +130,25 @@ def build(cfg: Config) -> Run:
     """Curriculum, env, policy, loss, collector, checkpointing and loggers of a run."""
     torch.manual_seed(cfg.seed)
     torch.set_num_threads(1)  # MuJoCo's pool owns the cores; the networks are small
-    out = Path(cfg.out)
+    ppo, env_cfg = cfg.ppo, cfg.env
+    out = Path(cfg.io.out)
     space = CommandSpace()
     curriculum = make_curriculum(cfg, space)
     n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
-    streaming = cfg.rerun != "off"
+    streaming = cfg.io.rerun != "off"
     env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else (), robust=True)
-    stream = RerunStream(cfg.rerun, space=space, model=env.base_env.quadruped.mj)
-    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std,
-                                            device=cfg.device)
+    stream = RerunStream(cfg.io.rerun, space=space, model=env.base_env.quadruped.mj)
+    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=ppo.std, init_std=ppo.init_std,
+                                            device=env_cfg.device)
     policy = collection_policy(actor)
-    advantage = make_advantage(cfg.advantage, critic, gamma=cfg.gamma, lmbda=cfg.lmbda, n=cfg.nstep)
-    loss_module = make_loss(actor, critic, clip=cfg.clip, entropy_coeff=cfg.entropy_coeff, critic_loss=cfg.critic_loss)
+    advantage = make_advantage(ppo.advantage, critic, gamma=ppo.gamma, lmbda=ppo.lmbda, n=ppo.nstep)
+    loss_module = make_loss(actor, critic, clip=ppo.clip, entropy_coeff=ppo.entropy_coeff, critic_loss=ppo.critic_loss)
     # fused: one kernel for all the parameters instead of a loop over them
-    optim = torch.optim.Adam(loss_module.parameters(), lr=cfg.lr, fused=torch.device(cfg.device).type == "cpu")
+    optim = torch.optim.Adam(loss_module.parameters(), lr=ppo.lr, fused=torch.device(env_cfg.device).type == "cpu")
     rollouts_total = math.ceil(cfg.total_simulations / n)
     progress = Progress()
     logger = make_logger(cfg, out)
-    collector = CurriculumCollector(env, policy, curriculum, rollouts_per_generation=cfg.rollouts_per_generation,
+    collector = CurriculumCollector(env, policy, curriculum, rollouts_per_generation=ppo.rollouts_per_generation,
                                     total_rollouts=rollouts_total)
     # the evaluation env: its own reset noise; the deterministic policy draws nothing, so
     # evaluating during training leaves the training run exactly as it is without
@@ -151,9 +156,9 @@ def build(cfg: Config) -> Run:
     checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
                             collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
                             eval_rng=EnvRNG(eval_env.base_env), progress=progress,
-                            **({"logger": logger} if cfg.logger == "csv" else {}))  # csv: its counters
-    update = PPOUpdate(loss_module, advantage, optim, epochs=cfg.updates_per_rollout, minibatches=cfg.minibatches,
-                       max_grad_norm=cfg.max_grad_norm, compile=cfg.compile,
-                       threads=cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
+                            **({"logger": logger} if cfg.io.logger == "csv" else {}))  # csv: its counters
+    update = PPOUpdate(loss_module, advantage, optim, epochs=ppo.updates_per_rollout, minibatches=ppo.minibatches,
+                       max_grad_norm=ppo.max_grad_norm, compile=ppo.compile,
+                       threads=env_cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
     return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm, update, optim, collector, checkpoint,
                logger, stream, progress, rollouts_total)

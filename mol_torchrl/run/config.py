@@ -1,105 +1,80 @@
-"""A run's settings: the config, its presets, the refusals of bad values and its command line.
+"""A run's settings: one config of five sections (env, reward, curriculum, ppo, io), its presets,
+and the checks each section asks of the component that owns it.
 
-Values resolve as defaults, then a preset, then the flags given; with ``--resume``, the run
-directory's own config.json (see :mod:`mol_torchrl.cli`). Every refusal is one line naming the
-flag and what was expected.
+The command line (:mod:`mol_torchrl.run.cli`) is generated from these dataclasses by tyro, one
+flat flag a field (``--num-envs``, not ``--env.num-envs``), with the comment on the field's line as
+its help. ``config.json`` stores the same flat names (:meth:`Config.flags`), so a run's file reads
+like the command that started it, and a file written before the sections existed still loads
+(:meth:`Config.from_flags`).
 """
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import importlib.util
 import math
-from dataclasses import dataclass
+import typing
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Annotated, Any, Literal
 
 import torch
+import tyro
 
-from mol_torchrl.cli import ConfigCLI, Refusal
-from mol_torchrl.curriculum import CURRICULA, VARIANTS, Schedule, parse_curriculum
-from mol_torchrl.curriculum.variants import ADR_VARIANTS
-from mol_torchrl.envs import BACKENDS, ROBOTS, SCENARIOS, QuadrupedConfig, Robustness
+from mol_torchrl.cli import Refusal
+from mol_torchrl.curriculum import Schedule, parse_curriculum
+from mol_torchrl.envs import BACKENDS, QuadrupedConfig, Robustness, get_robot, get_scenario
+from mol_torchrl.ppo import check_advantage, check_exploration
+from mol_torchrl.task import TrackingRewardConfig
 from mol_torchrl.viz import parse_mode
 
 
-@dataclass
-class Config:
-    """Every setting of a run; ``python recipes/ppo_mol.py --help`` lists them as flags, each with
-    the comment on its line here as its help."""
-
-    curriculum: str = "nsga2"  # nsga2 | moead | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...
-    scenario: str = "nominal"  # nominal | limited | back | run: the paper's four command spaces
-    robot: str = "quadruped"  # quadruped | go2 (Menagerie's Unitree Go2) | the path of a 12-DoF MJCF
-    seed: int = 0  # seeds torch, the curriculum and the training env's reset noise (>= 0)
-    num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
-    total_simulations: int = 45_000  # the budget: simulations of episode_steps steps, all envs together
-    rollouts_per_generation: int = 6  # R: rollouts of every env for each generation of commands
-    updates_per_rollout: int = 2  # U: PPO epochs over each rollout
-    minibatches: int = 64  # per PPO epoch (the paper does not say): 312 samples each; 16 and 4 learned slower
-    episode_steps: int = 400  # control steps of a simulation (>= 2)
-    control_period: float = 0.02  # seconds per control step, a multiple of 0.005 (the paper: 0.1)
-    std: str = "learned"  # learned | fixed: the policy's exploration std (the paper: fixed)
-    init_std: float = 0.5  # the exploration std at the start (fixed: throughout)
-    lr: float = 3e-4  # Adam's learning rate until lr_drop_at
-    lr_late: float = 1e-4  # the learning rate after lr_drop_at
-    lr_drop_at: int = 30_000  # simulations after which lr_late applies
-    gamma: float = 0.99  # discount, in (0, 1]
-    lmbda: float = 0.95  # GAE's lambda, in (0, 1]
-    clip: float = 0.2  # PPO's clip epsilon
-    advantage: str = "gae"  # gae | nstep (the paper's, n = nstep): same mean over 3 seeds; GAE is TorchRL's own
-    nstep: int = 4  # n of the nstep advantage
-    entropy_coeff: float = 0.0  # weight of PPO's entropy bonus (>= 0)
-    reward_scale: float = 1.0  # the learner's rewards are multiplied by this (values stay O(1) with e.g. 0.02)
-    critic_loss: str = "smooth_l1"  # smooth_l1 | l2: the value loss
-    reward: str = "exp_kernel"  # exp_kernel (legged_gym's tracking kernel) | paper (eq. 1); fitness: eq. 1 always
-    fall_penalty: float = 0.0  # subtracted from the RL reward on a fall (the paper: none)
-    crossover: str = "0.5,0.3,0.0"  # NSGA-II / MOEA/D crossover probability at the generations of schedule_at
-    mutation: str = "0.8,0.6,0.4"  # their mutation probability at the generations of schedule_at
-    strength: str = "0.1,0.05,0.01"  # their mutation strength (Gaussian std, normalised) at those generations
-    schedule_at: str = "0,50,100"  # the generations the operator schedules change at, comma-separated
-    max_grad_norm: float = 1.0  # PPO's gradient clipping norm
-    compile: bool = True  # torch.compile the PPO minibatch step (about 30 s once, then faster)
-    eval_every: int = 5  # generations between evaluations of the deterministic policy on the grid (0: never)
-    eval_draws: int = 5  # reset-noise draws of the final evaluation (draw k seeded 10 000 + 1 000 k + seed)
-    device: str = "cpu"  # cpu | cuda[:N]: where tensors live (networks, curriculum, transform; warp's physics)
-    backend: str = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
-    friction: str = ""  # sim-to-real, training env only: "low,high", friction scaled by U(low, high) per env at reset
-    added_mass: str = ""  # "low,high": kg added to the base per env at reset (negative low: --added-mass=-1,2)
-    push_every: int = 0  # control steps between horizontal velocity kicks of the base (0: none)
-    push_velocity: float = 0.0  # the kicks' bound, m/s per axis
-    obs_noise: float = 0.0  # observation noise level (x legged_gym's noise scales)
-    threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
-    logger: str = "csv"  # csv | tensorboard | wandb | mlflow (TorchRL's get_logger; WANDB_MODE=offline works offline)
-    out: str = "runs/ppo_mol"  # the run directory: config.json, checkpoints, logs, metrics.json, PNGs
-    resume: bool = False  # continue the run in --out from its last checkpoint, with its own config
-    rerun: str = "off"  # off | spawn | serve | save:PATH: stream to the Rerun viewer
-    preset: str | None = None  # smoke | quick | paper: values set before the flags given
+def _flag(name: str) -> str:
+    return "--" + name.replace("_", "-")
 
 
-PRESETS = {
-    "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
-                  updates_per_rollout=1, minibatches=2, lr_drop_at=32, compile=False, eval_every=1, eval_draws=1),
-    "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
-    "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
-}
+def _comma_separated(kind: type, metavar: str):
+    """A tuple field written as one comma-separated word (``--crossover 0.5,0.3,0.0``; ``""``: empty)."""
+    def parse(text: str) -> tuple:
+        try:
+            return tuple(kind(v) for v in text.split(",")) if text else ()
+        except ValueError:
+            raise ValueError(f"{text!r}: expected comma-separated {'integers' if kind is int else 'numbers'}") from None
+
+    spec = tyro.constructors.PrimitiveConstructorSpec(
+        nargs=1, metavar=metavar, instance_from_str=lambda args: parse(args[0]),
+        is_instance=lambda value: isinstance(value, tuple), str_from_instance=lambda t: [",".join(map(str, t))])
+    return Annotated[tuple, spec]
 
 
-# the loggers of TorchRL's get_logger the recipe offers, and the package each needs
-LOGGERS = {"csv": "torchrl", "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
-# fields a resumed run may change: its budget (to extend it), the viewer, where it is
-CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out", "eval_draws")
-RECORDS = ("provenance", "resumed")  # config.json's records of where the run ran (and each resume)
+Numbers = _comma_separated(float, "A,B,...")
+Generations = _comma_separated(int, "G0,G1,...")
+Range = _comma_separated(float, "LOW,HIGH")
+
+
+def _owned(flag: str, value, check: Callable[[], Any], name: str | None = None) -> None:
+    """Run a component's own check; its refusal, named by the flag the user gave (the component's
+    own ``name=value`` prefix, when it starts with one, left out: the flag says it)."""
+    try:
+        check()
+    except (TypeError, ValueError) as err:
+        message, name = str(err), name or flag
+        for prefix in (f"{name}={value!r}", f"{name}={value}", f"{name} {value!r}", f"{_flag(name)} {value!r}"):
+            if message.startswith(prefix):
+                message = message[len(prefix):].lstrip(";: ")
+                break
+        raise Refusal(f"{_flag(flag)} {value!r}: {message}") from None
+
+
+def _expect(flag: str, value, ok: bool, expected: str) -> None:
+    if not ok:
+        raise Refusal(f"{_flag(flag)} {value!r}: expected {expected}.")
 
 
 def _finite(x) -> bool:
     return isinstance(x, (int, float)) and math.isfinite(x)
-
-
-def _parses(parse, value) -> bool:
-    try:
-        parse(value)
-        return True
-    except ValueError:
-        return False
 
 
 def _device_type(device: str) -> str | None:
@@ -109,120 +84,255 @@ def _device_type(device: str) -> str | None:
         return None
 
 
-def validate(cfg: Config) -> None:
-    """Refuse a bad config before any work, naming the value and what was expected."""
-    positive = lambda x: _finite(x) and x > 0  # noqa: E731
-    unit = lambda x: _finite(x) and 0 < x <= 1  # noqa: E731
-    checks = [
-        ("curriculum", _parses(parse_curriculum, cfg.curriculum),
-         f"one of {sorted(CURRICULA)}, nsga2 and moead optionally with variants +{'/+'.join(VARIANTS)}, "
-         f"adr with +{'/+'.join(ADR_VARIANTS)}"),
-        ("scenario", cfg.scenario in SCENARIOS, f"one of {sorted(SCENARIOS)}"),
-        ("seed", cfg.seed >= 0, "a non-negative integer (numpy's generators take no negative seed)"),
-        ("total_simulations", cfg.total_simulations > 0, "a positive budget"),
-        ("num_envs", cfg.num_envs > 0, "a positive number"),
-        ("rollouts_per_generation", cfg.rollouts_per_generation >= 1, ">= 1"),
-        ("updates_per_rollout", cfg.updates_per_rollout >= 1, ">= 1"),
-        ("episode_steps", cfg.episode_steps >= 2, ">= 2"),  # before minibatches, which depends on it
-        ("minibatches", 1 <= cfg.minibatches <= cfg.num_envs * cfg.episode_steps,
-         f"between 1 and the samples of a rollout ({cfg.num_envs * cfg.episode_steps})"),
-        ("control_period", _parses(lambda p: QuadrupedConfig(control_period=p), cfg.control_period),
-         f"a positive multiple of the physics timestep ({QuadrupedConfig.timestep} s)"),
-        ("std", cfg.std in ("learned", "fixed"), "'learned' or 'fixed'"),
-        ("init_std", positive(cfg.init_std), "a finite number > 0"),
-        ("lr", positive(cfg.lr), "a finite number > 0"),
-        ("lr_late", positive(cfg.lr_late), "a finite number > 0"),
-        ("lr_drop_at", cfg.lr_drop_at >= 0, ">= 0 (simulations)"),
-        ("gamma", unit(cfg.gamma), "a discount in (0, 1]"),
-        ("lmbda", unit(cfg.lmbda), "a GAE lambda in (0, 1]"),
-        ("clip", positive(cfg.clip), "a finite number > 0"),
-        ("advantage", cfg.advantage in ("gae", "nstep"), "'gae' or 'nstep'"),
-        ("nstep", cfg.nstep >= 1, ">= 1"),
-        ("entropy_coeff", _finite(cfg.entropy_coeff) and cfg.entropy_coeff >= 0, "a finite number >= 0"),
-        ("reward_scale", positive(cfg.reward_scale), "a finite number > 0"),
-        ("critic_loss", cfg.critic_loss in ("smooth_l1", "l2"), "'smooth_l1' or 'l2'"),
-        ("reward", cfg.reward in ("paper", "exp_kernel"), "'paper' or 'exp_kernel'"),
-        ("fall_penalty", _finite(cfg.fall_penalty) and cfg.fall_penalty >= 0, "a finite number >= 0"),
-        ("max_grad_norm", positive(cfg.max_grad_norm), "a finite number > 0"),
-        ("eval_every", cfg.eval_every >= 0, ">= 0 (0: no evaluation during training)"),
-        ("eval_draws", cfg.eval_draws >= 1, ">= 1 (reset-noise draws of the final evaluation)"),
-        ("threads", cfg.threads >= 0, ">= 0 (0: all cores)"),
-        ("backend", cfg.backend in BACKENDS, f"one of {list(BACKENDS)}"),
-        ("robot", cfg.robot in ROBOTS or Path(cfg.robot).is_file(), f"one of {sorted(ROBOTS)} or an MJCF file"),
-        ("device", _device_type(cfg.device) in ("cpu", "cuda"), "cpu or cuda[:N]"),
-        ("device", cfg.backend == "warp" or _device_type(cfg.device) != "cuda" or torch.cuda.is_available(),
-         "a device torch sees (no CUDA device here)"),
-        ("rerun", _parses(parse_mode, cfg.rerun), "off, spawn, serve or save:PATH"),
-        ("logger", cfg.logger in LOGGERS, f"one of {list(LOGGERS)}"),
-        ("logger", cfg.logger not in LOGGERS or importlib.util.find_spec(LOGGERS[cfg.logger]) is not None,
-         f"a logger whose package is installed (pip install {LOGGERS.get(cfg.logger)}, or the loggers extra)"),
-        ("out", not Path(cfg.out).is_file(), "a directory, not a file"),
-    ]
-    for name, ok, expected in checks:
-        if not ok:
-            raise Refusal(f"--{name.replace('_', '-')} {getattr(cfg, name)!r}: expected {expected}.")
-    try:
-        schedules(cfg)
-    except ValueError as err:
-        raise Refusal(str(err)) from None
-    robust = robustness(cfg)
-    if robust.enabled and cfg.backend != "cpu":
-        raise Refusal(f"--backend {cfg.backend!r}: the robustness options need the cpu backend.")
+@dataclass
+class EnvSettings:
+    """The quadruped env: robot, scenario, timing, physics, and the training env's sim-to-real options."""
 
+    scenario: Literal["nominal", "limited", "back", "run"] = "nominal"  # the paper's four command spaces
+    robot: str = "quadruped"  # quadruped | go2 (Menagerie's Unitree Go2) | the path of a 12-DoF MJCF
+    num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
+    episode_steps: int = 400  # control steps of a simulation (>= 2)
+    control_period: float = 0.02  # seconds per control step, a multiple of 0.005 (the paper: 0.1)
+    backend: Literal["cpu", "warp"] = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
+    device: str = "cpu"  # cpu | cuda[:N]: where tensors live (networks, curriculum, transform; warp's physics)
+    threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
+    friction: Range = ()  # sim-to-real, training env only: "low,high", friction scaled by U(low, high) per env at reset
+    added_mass: Range = ()  # "low,high": kg added to the base per env at reset (negative low: --added-mass=-1,2)
+    push_every: int = 0  # control steps between horizontal velocity kicks of the base (0: none)
+    push_velocity: float = 0.0  # the kicks' bound, m/s per axis
+    obs_noise: float = 0.0  # observation noise level (x legged_gym's noise scales)
 
-def schedules(cfg: Config) -> dict[str, Schedule]:
-    """The evolutionary curricula's operator schedules from the config (each value a probability,
-    or a strength >= 0, at each generation of ``schedule_at``)."""
-    def numbers(name: str) -> list[float]:
-        text = getattr(cfg, name)
+    def robustness(self) -> Robustness:
+        """The sim-to-real options (refused, naming the flag, if malformed)."""
+        for name in ("friction", "added_mass"):
+            _expect(name, ",".join(map(str, getattr(self, name))), len(getattr(self, name)) in (0, 2),
+                    "'low,high' (two numbers)")
         try:
-            values = [float(v) for v in text.split(",")]
-        except ValueError:
-            raise ValueError(f"--{name.replace('_', '-')} {text!r}: expected comma-separated numbers.") from None
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"--{name.replace('_', '-')} {text!r}: expected finite numbers.")
-        return values
+            return Robustness(friction=self.friction or None, added_mass=self.added_mass or None,
+                              push_every=self.push_every, push_velocity=self.push_velocity,
+                              observation_noise=self.obs_noise)
+        except (TypeError, ValueError) as err:
+            raise Refusal(f"robustness options: {err}") from None
 
-    at = numbers("schedule_at")
-    if any(g != int(g) for g in at):
-        raise ValueError(f"--schedule-at {cfg.schedule_at!r}: expected whole generations.")
-    out = {}
-    for name, high in (("crossover", 1.0), ("mutation", 1.0), ("strength", math.inf)):
-        values = numbers(name)
-        if len(values) != len(at):
-            raise ValueError(f"--{name} {getattr(cfg, name)!r}: expected one value per --schedule-at ({len(at)}).")
-        if not all(0 <= v <= high for v in values):
-            raise ValueError(f"--{name} {getattr(cfg, name)!r}: expected values in [0, {high:g}].")
-        try:
-            out[name] = Schedule(values, at=[int(g) for g in at])
-        except ValueError as err:
-            raise ValueError(f"--schedule-at {cfg.schedule_at!r}: {err}") from None
+    def check(self) -> None:
+        _owned("scenario", self.scenario, lambda: get_scenario(self.scenario))
+        _owned("robot", self.robot, lambda: get_robot(self.robot))
+        _expect("backend", self.backend, self.backend in BACKENDS, f"one of {list(BACKENDS)}")
+        _expect("num_envs", self.num_envs, self.num_envs > 0, "a positive number")
+        # QuadrupedConfig owns the timing: each field checked alone, so that its refusal names it
+        _owned("episode_steps", self.episode_steps, lambda: QuadrupedConfig(episode_steps=self.episode_steps))
+        _expect("episode_steps", self.episode_steps, self.episode_steps >= 2, ">= 2 (a rollout needs a next step)")
+        _owned("control_period", self.control_period, lambda: QuadrupedConfig(control_period=self.control_period))
+        _expect("threads", self.threads, self.threads >= 0, ">= 0 (0: all cores)")
+        _expect("device", self.device, _device_type(self.device) in ("cpu", "cuda"), "cpu or cuda[:N]")
+        _expect("device", self.device,
+                self.backend == "warp" or _device_type(self.device) != "cuda" or torch.cuda.is_available(),
+                "a device torch sees (no CUDA device here)")
+        if self.robustness().enabled and self.backend != "cpu":
+            raise Refusal(f"--backend {self.backend!r}: the robustness options need the cpu backend.")
+
+
+@dataclass
+class RewardSettings:
+    """The learner's reward (the curriculum's fitness is eq. 1 always)."""
+
+    # exp_kernel (legged_gym's tracking kernel) | paper (eq. 1): the RL reward; the fitness is eq. 1 always
+    kind: Annotated[Literal["exp_kernel", "paper"], tyro.conf.arg(name="reward")] = "exp_kernel"
+    fall_penalty: float = 0.0  # subtracted from the RL reward on a fall (the paper: none)
+    reward_scale: float = 1.0  # the learner's rewards are multiplied by this (values stay O(1) with e.g. 0.02)
+
+    def check(self) -> None:
+        _owned("reward", self.kind, lambda: TrackingRewardConfig(kind=self.kind), name="kind")
+        _owned("fall_penalty", self.fall_penalty, lambda: TrackingRewardConfig(fall_penalty=self.fall_penalty))
+        _expect("reward_scale", self.reward_scale, _finite(self.reward_scale) and self.reward_scale > 0,
+                "a finite number > 0")
+
+
+@dataclass
+class CurriculumSettings:
+    """The curriculum and the evolutionary curricula's operator schedules."""
+
+    # nsga2 | moead | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...
+    method: Annotated[str, tyro.conf.arg(name="curriculum")] = "nsga2"
+    crossover: Numbers = (0.5, 0.3, 0.0)  # NSGA-II / MOEA/D crossover probability at the generations of schedule_at
+    mutation: Numbers = (0.8, 0.6, 0.4)  # their mutation probability at the generations of schedule_at
+    strength: Numbers = (0.1, 0.05, 0.01)  # their mutation strength (Gaussian std, normalised) at those generations
+    schedule_at: Generations = (0, 50, 100)  # the generations the operator schedules change at, comma-separated
+
+    def schedules(self) -> dict[str, Schedule]:
+        """NSGA-II's and MOEA/D's operator schedules: each value at each generation of ``schedule_at``."""
+        out = {}
+        for name, high in (("crossover", 1.0), ("mutation", 1.0), ("strength", math.inf)):
+            values = getattr(self, name)
+            shown = ",".join(map(str, values))
+            _expect(name, shown, len(values) == len(self.schedule_at),
+                    f"one value per --schedule-at ({len(self.schedule_at)})")
+            _expect(name, shown, all(_finite(v) and 0 <= v <= high for v in values), f"values in [0, {high:g}]")
+            _owned("schedule_at", ",".join(map(str, self.schedule_at)),
+                   lambda name=name, values=values: out.setdefault(name, Schedule(values, at=self.schedule_at)))
+        return out
+
+    def check(self) -> None:
+        _owned("curriculum", self.method, lambda: parse_curriculum(self.method))
+        self.schedules()
+
+
+@dataclass
+class PPOSettings:
+    """The PPO update: the rollouts it learns from, the policy's exploration, the loss and the optimiser."""
+
+    rollouts_per_generation: int = 6  # R: rollouts of every env for each generation of commands
+    updates_per_rollout: int = 2  # U: PPO epochs over each rollout
+    minibatches: int = 64  # per PPO epoch (the paper does not say): 312 samples each; 16 and 4 learned slower
+    std: Literal["learned", "fixed"] = "learned"  # the policy's exploration std (the paper: fixed)
+    init_std: float = 0.5  # the exploration std at the start (fixed: throughout)
+    lr: float = 3e-4  # Adam's learning rate until lr_drop_at
+    lr_late: float = 1e-4  # the learning rate after lr_drop_at
+    lr_drop_at: int = 30_000  # simulations after which lr_late applies
+    gamma: float = 0.99  # discount, in (0, 1]
+    lmbda: float = 0.95  # GAE's lambda, in (0, 1]
+    clip: float = 0.2  # PPO's clip epsilon
+    advantage: Literal["gae", "nstep"] = "gae"  # gae (TorchRL's) | nstep (the paper's n-step return, n = nstep)
+    nstep: int = 4  # n of the nstep advantage
+    entropy_coeff: float = 0.0  # weight of PPO's entropy bonus (>= 0)
+    critic_loss: Literal["smooth_l1", "l2"] = "smooth_l1"  # the value loss
+    max_grad_norm: float = 1.0  # PPO's gradient clipping norm
+    compile: bool = True  # torch.compile the PPO minibatch step (about 30 s once, then faster)
+
+    def check(self) -> None:
+        positive, unit = (lambda x: _finite(x) and x > 0), (lambda x: _finite(x) and 0 < x <= 1)
+        _expect("rollouts_per_generation", self.rollouts_per_generation, self.rollouts_per_generation >= 1, ">= 1")
+        _expect("updates_per_rollout", self.updates_per_rollout, self.updates_per_rollout >= 1, ">= 1")
+        _owned("std", self.std, lambda: check_exploration(self.std, 0.5))
+        _owned("init_std", self.init_std, lambda: check_exploration("learned", self.init_std))
+        for name in ("lr", "lr_late", "clip", "max_grad_norm"):
+            _expect(name, getattr(self, name), positive(getattr(self, name)), "a finite number > 0")
+        _expect("lr_drop_at", self.lr_drop_at, self.lr_drop_at >= 0, ">= 0 (simulations)")
+        _expect("gamma", self.gamma, unit(self.gamma), "a discount in (0, 1]")
+        _expect("lmbda", self.lmbda, unit(self.lmbda), "a GAE lambda in (0, 1]")
+        _owned("advantage", self.advantage, lambda: check_advantage(self.advantage, 1))
+        _owned("nstep", self.nstep, lambda: check_advantage("nstep", self.nstep), name="n")
+        _expect("entropy_coeff", self.entropy_coeff, _finite(self.entropy_coeff) and self.entropy_coeff >= 0,
+                "a finite number >= 0")
+        _expect("critic_loss", self.critic_loss, self.critic_loss in ("smooth_l1", "l2"), "'smooth_l1' or 'l2'")
+
+
+# the loggers of TorchRL's get_logger the recipe offers, and the package each needs
+LOGGERS = {"csv": "torchrl", "tensorboard": "tensorboard", "wandb": "wandb", "mlflow": "mlflow"}
+
+
+@dataclass
+class IOSettings:
+    """Where the run writes, what it measures on the way, and what it shows."""
+
+    out: str = "runs/ppo_mol"  # the run directory: config.json, checkpoints, logs, metrics.json, PNGs
+    resume: bool = False  # continue the run in --out from its last checkpoint, with its own config
+    eval_every: int = 5  # generations between evaluations of the deterministic policy on the grid (0: never)
+    eval_draws: int = 5  # reset-noise draws of the final evaluation (draw k seeded 10 000 + 1 000 k + seed)
+    logger: Literal["csv", "tensorboard", "wandb", "mlflow"] = "csv"  # TorchRL's get_logger (wandb: WANDB_MODE=offline)
+    rerun: str = "off"  # off | spawn | serve | save:PATH: stream to the Rerun viewer
+
+    def check(self) -> None:
+        _expect("eval_every", self.eval_every, self.eval_every >= 0, ">= 0 (0: no evaluation during training)")
+        _expect("eval_draws", self.eval_draws, self.eval_draws >= 1, ">= 1 (reset-noise draws of the final evaluation)")
+        _expect("logger", self.logger, self.logger in LOGGERS, f"one of {list(LOGGERS)}")
+        _expect("logger", self.logger, importlib.util.find_spec(LOGGERS[self.logger]) is not None,
+                f"a logger whose package is installed (pip install {LOGGERS[self.logger]}, or the loggers extra)")
+        _owned("rerun", self.rerun, lambda: parse_mode(self.rerun))
+        _expect("out", self.out, not Path(self.out).is_file(), "a directory, not a file")
+
+
+SECTIONS = {"env": EnvSettings, "reward": RewardSettings, "curriculum": CurriculumSettings, "ppo": PPOSettings,
+            "io": IOSettings}
+
+
+
+@dataclass
+class Config:
+    """Every setting of a run, in sections; ``python recipes/ppo_mol.py --help`` lists them as flat
+    flags, each with the comment on its line as its help."""
+
+    seed: int = 0  # seeds torch, the curriculum and the training env's reset noise (>= 0)
+    total_simulations: int = 45_000  # the budget: simulations of episode_steps steps, all envs together
+    preset: Literal["smoke", "quick", "paper"] | None = None  # values set before the flags given
+    env: EnvSettings = field(default_factory=EnvSettings)
+    reward: RewardSettings = field(default_factory=RewardSettings)
+    curriculum: CurriculumSettings = field(default_factory=CurriculumSettings)
+    ppo: PPOSettings = field(default_factory=PPOSettings)
+    io: IOSettings = field(default_factory=IOSettings)
+
+    # ---------------------------------------------------------------- flat names
+    def flags(self) -> dict[str, Any]:
+        """The settings by flat name (config.json's layout; tuples as lists there)."""
+        return {name: getattr(getattr(self, flag.section) if flag.section else self, flag.field)
+                for name, flag in flags().items()}
+
+    @classmethod
+    def from_flags(cls, **values) -> Config:
+        """The config with these flat settings (the rest default); lists, and an older config.json's
+        comma-separated strings, are accepted for the tuple settings."""
+        return cls().with_flags(**values)
+
+    def with_flags(self, **values) -> Config:
+        """A copy with these flat settings changed."""
+        known = flags()
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise TypeError(f"unknown settings {unknown}; expected some of {sorted(known)}.")
+        changes: dict[str | None, dict] = {}
+        for name, value in values.items():
+            flag = known[name]
+            if flag.parse is not None:
+                value = flag.parse(value) if isinstance(value, str) else tuple(value)
+            changes.setdefault(flag.section, {})[flag.field] = value
+        sections = {name: dataclasses.replace(getattr(self, name), **fields)
+                    for name, fields in changes.items() if name is not None}
+        return dataclasses.replace(self, **changes.get(None, {}), **sections)
+
+
+@dataclass(frozen=True)
+class Flag:
+    """Where a flat setting lives: its section (None: the top) and field, and the parser of its
+    comma-separated form (tuple settings only)."""
+
+    section: str | None
+    field: str
+    parse: Callable[[str], tuple] | None = None
+
+
+@functools.cache
+def flags() -> dict[str, Flag]:
+    """Every flat setting name (a flag without its dashes), in the help's order."""
+    out = {f.name: Flag(None, f.name) for f in dataclasses.fields(Config) if f.name not in SECTIONS}
+    for section, kind in SECTIONS.items():
+        hints = typing.get_type_hints(kind, include_extras=True)
+        for f in dataclasses.fields(kind):
+            metadata = getattr(hints[f.name], "__metadata__", ())
+            name = next((m.name for m in metadata if getattr(m, "name", None)), f.name)  # tyro.conf.arg(name=...)
+            parse = next((m.instance_from_str for m in metadata
+                          if isinstance(m, tyro.constructors.PrimitiveConstructorSpec)), None)
+            out[name] = Flag(section, f.name, None if parse is None else (lambda text, p=parse: p([text])))
     return out
 
 
-PROG = "ppo_mol.py"  # the recipe the refusals name
-CLI = ConfigCLI(Config, presets=PRESETS, validate=validate, changeable_on_resume=CHANGEABLE_ON_RESUME,
-                records=RECORDS, prog=PROG,
-                description="Train a command-following quadruped with PPO and a Multi-Objective Learning curriculum.")
+PRESETS = {
+    "smoke": dict(num_envs=8, episode_steps=40, total_simulations=48, rollouts_per_generation=2,
+                  updates_per_rollout=1, minibatches=2, lr_drop_at=32, compile=False, eval_every=1, eval_draws=1),
+    "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
+    "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
+}
+# fields a resumed run may change: its budget (to extend it), the viewer, where it is
+CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out", "eval_draws")
+RECORDS = ("provenance", "resumed")  # config.json's records of where the run ran (and each resume)
 
 
-def parse_config(argv: list[str] | None = None) -> Config:
-    """The config from the command line: defaults, then the preset, then explicit flags; with
-    ``--resume``, the run's own config.json (see mol_torchrl.cli)."""
-    return CLI.parse(argv)
-
-
-def robustness(cfg: Config) -> Robustness:
-    """The sim-to-real options of the config (refused, one line, if malformed)."""
-    def pair(name):
-        text = getattr(cfg, name)
-        try:
-            return tuple(float(v) for v in text.split(",")) if text else None
-        except ValueError:
-            raise Refusal(f"--{name.replace('_', '-')} {text!r}: expected 'low,high' (two numbers).") from None
-
-    try:
-        return Robustness(friction=pair("friction"), added_mass=pair("added_mass"), push_every=cfg.push_every,
-                          push_velocity=cfg.push_velocity, observation_noise=cfg.obs_noise)
-    except (TypeError, ValueError) as err:
-        raise Refusal(f"robustness options: {err}") from None
+def validate(cfg: Config) -> None:
+    """Refuse a bad config before any work, naming the flag and what was expected: the top-level
+    settings here, each section by its own ``check`` (which asks the component that owns a value)."""
+    _expect("seed", cfg.seed, cfg.seed >= 0, "a non-negative integer (numpy's generators take no negative seed)")
+    _expect("total_simulations", cfg.total_simulations, cfg.total_simulations > 0, "a positive budget")
+    for name in ("curriculum", "env", "reward", "ppo", "io"):
+        getattr(cfg, name).check()
+    samples = cfg.env.num_envs * cfg.env.episode_steps
+    _expect("minibatches", cfg.ppo.minibatches, 1 <= cfg.ppo.minibatches <= samples,
+            f"between 1 and the samples of a rollout ({samples})")

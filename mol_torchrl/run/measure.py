@@ -34,7 +34,7 @@ def rollout_record(run: Run, rollout: Rollout, simulations: int, mean_reward: fl
 
 def evaluation_due(run: Run, rollout: Rollout, finished: bool) -> bool:
     """After every ``eval_every``-th generation, and at the end."""
-    every = run.cfg.eval_every
+    every = run.cfg.io.eval_every
     return bool(every) and (finished or rollout.last_of_generation and (rollout.generation + 1) % every == 0)
 
 
@@ -59,7 +59,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
     cfg, space = run.cfg, run.space
     population = run.curriculum.population()
     draws, eval_physics = [], []
-    for draw in range(cfg.eval_draws):
+    for draw in range(cfg.io.eval_draws):
         eval_env = make_env(cfg, len(command_grid(space)), seed=eval_draw_seed(cfg.seed, draw))
         grid_k = evaluate(run.policy, eval_env, command_grid(space))
         draws.append((grid_k, evaluate(run.policy, eval_env, population["command"])))
@@ -75,7 +75,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         grid_mean_distance_draws=grid_draws,
         population_mean_distance_draws=population_draws,
         grid_falls_draws=[int(g["fell"].sum()) for g, _ in draws],
-        eval_draw_seeds=[eval_draw_seed(cfg.seed, k) for k in range(cfg.eval_draws)],
+        eval_draw_seeds=[eval_draw_seed(cfg.seed, k) for k in range(cfg.io.eval_draws)],
         grid_mean_distance=float(grid["distance"].mean()),
         standing_still_distance=float(command_grid(space).norm(dim=-1).mean()),
         population_mean_distance=float(pop_eval["distance"].mean()),

@@ -10,7 +10,6 @@ CSV logs and its metrics.json, each written atomically; what resume, play and ex
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import os
 import warnings
@@ -69,26 +68,26 @@ class RunDir:
     def config(self, **changes) -> Config:
         """The config config.json holds (its records left out), with ``changes``."""
         saved = json.loads((self.path / "config.json").read_text())
-        return Config(**{**{k: v for k, v in saved.items() if k not in RECORDS}, **changes})
+        return Config.from_flags(**{k: v for k, v in saved.items() if k not in RECORDS}).with_flags(**changes)
 
     @classmethod
     def prepare(cls, cfg: Config) -> RunDir:
         """The run directory of ``cfg``, created, with config.json (the settings, and the provenance
         of the process that started the run and of each that resumed it): after every check of the
         config, before any training. Refused if it holds a run and ``cfg`` does not resume it."""
-        run_dir = cls(cfg.out)
-        if not cfg.resume and run_dir.has_checkpoint():
+        run_dir = cls(cfg.io.out)
+        if not cfg.io.resume and run_dir.has_checkpoint():
             raise Refusal(f"{run_dir.path} already holds a run; pass --resume to continue it or choose another --out.")
-        records = run_dir.records() if cfg.resume else {}
+        records = run_dir.records() if cfg.io.resume else {}
         here = provenance()
         # a run started before provenance was recorded keeps None there (the report calls it unknown)
-        records = {"provenance": records.get("provenance") if cfg.resume else here,
-                   "resumed": [*records.get("resumed", []), here] if cfg.resume else []}
+        records = {"provenance": records.get("provenance") if cfg.io.resume else here,
+                   "resumed": [*records.get("resumed", []), here] if cfg.io.resume else []}
         try:
             run_dir.path.mkdir(parents=True, exist_ok=True)
-            write_atomically(run_dir.path / "config.json", json.dumps({**dataclasses.asdict(cfg), **records}, indent=2))
+            write_atomically(run_dir.path / "config.json", json.dumps({**cfg.flags(), **records}, indent=2))
         except OSError as err:
-            raise Refusal(f"--out {cfg.out!r}: cannot write there ({err.strerror or err}).") from None
+            raise Refusal(f"--out {cfg.io.out!r}: cannot write there ({err.strerror or err}).") from None
         return run_dir
 
     # ---------------------------------------------------------------- checkpoints
@@ -147,6 +146,6 @@ class RunDir:
     @staticmethod
     def load_actor(cfg: Config, env, checkpoint: Path) -> torch.nn.Module:
         """The trained actor of ``checkpoint`` for ``env`` (the run's network, its weights loaded)."""
-        actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.std, init_std=cfg.init_std)
+        actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.ppo.std, init_std=cfg.ppo.init_std)
         Checkpoint(policy=actor).load(checkpoint, components=["policy"])
         return actor

@@ -44,18 +44,18 @@ def write_figures(run: Run, metrics: FinalMetrics) -> None:
     """The run's PNGs beside its metrics.json: the reward and evaluation curves, the final
     population, and what the curriculum's artifacts hold (a variant's values, the immigrants)."""
     cfg, out, population = run.cfg, run.out, run.curriculum.population()
-    title = f"{cfg.curriculum} / {cfg.scenario}"
+    title = f"{cfg.curriculum.method} / {cfg.env.scenario}"
     plot_reward_curve(metrics.mean_reward_curve, run.population_size, out / "reward_curve.png", title=title)
     plot_eval_curve(metrics.eval_curve, metrics.standing_still_distance, out / "eval_curve.png", title=title)
     # rank, and crowding within a front (with four objectives most of a population is rank 0)
     ranks = front_order(population["objectives"]) if "objectives" in population.keys() else population.get("rank", None)
-    plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum} population")
+    plot_population(population["command"], ranks, out / "population.png", title=f"{cfg.curriculum.method} population")
     artifacts = run.curriculum.artifacts()
     if "variant" in artifacts:  # what the variant's fitness saw, last generation
         variant = artifacts["variant"]
         plot_variant(variant.commands, variant.values, variant.name, out / "variant.png",
-                     title=f"{cfg.curriculum}: the last generation's {variant.name}")
+                     title=f"{cfg.curriculum.method}: the last generation's {variant.name}")
     if "immigrants" in artifacts:
         immigrants = artifacts["immigrants"]
         plot_immigrants(immigrants.commands, immigrants.mask, out / "immigrants.png",
-                        title=f"{cfg.curriculum}\nthe last generation: bred and immigrants")
+                        title=f"{cfg.curriculum.method}\nthe last generation: bred and immigrants")

@@ -3,7 +3,6 @@ command source at reset) and the tracking reward."""
 
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.task.commands import CommandSource, FixedCommands, UniformCommands
-from mol_torchrl.task.gym_env import QuadrupedGymEnv  # noqa: E402  (after the task objects it uses)
 from mol_torchrl.task.tracking_reward import (
     PENALTIES,
     REWARD_TERMS,
@@ -22,7 +21,6 @@ from mol_torchrl.task.velocity_command import VelocityCommand, batch_reward_term
 __all__ = [
     "PENALTIES",
     "REWARD_TERMS",
-    "QuadrupedGymEnv",
     "CommandSource",
     "CommandSpace",
     "FixedCommands",
@@ -40,3 +38,15 @@ __all__ = [
     "tracking_reward",
     "velocity_command_of",
 ]
+
+
+def __getattr__(name: str):
+    if name == "QuadrupedGymEnv":  # moved in 0.2
+        import warnings
+
+        from mol_torchrl.envs.gym_env import QuadrupedGymEnv
+
+        warnings.warn("mol_torchrl.task.QuadrupedGymEnv is deprecated: import it from mol_torchrl.envs.",
+                      DeprecationWarning, stacklevel=2)
+        return QuadrupedGymEnv
+    raise AttributeError(f"module 'mol_torchrl.task' has no attribute {name!r}")

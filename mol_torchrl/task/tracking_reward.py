@@ -89,8 +89,8 @@ class TrackingRewardConfig:
             raise ValueError(f"kind={self.kind!r}; expected 'paper' or 'exp_kernel'.")
         if self.exponent <= 0:
             raise ValueError(f"exponent={self.exponent} must be > 0.")
-        if self.fall_penalty < 0:
-            raise ValueError(f"fall_penalty={self.fall_penalty}; expected >= 0 (it is subtracted on a fall).")
+        if not (math.isfinite(self.fall_penalty) and self.fall_penalty >= 0):
+            raise ValueError(f"fall_penalty={self.fall_penalty}; expected a finite number >= 0 (subtracted on a fall).")
         if any(s <= 0 for s in self.command_scale):
             raise ValueError(f"command_scale={self.command_scale} must be positive in every dimension.")
         for name in ("height_tolerance", "max_joint_speed", "kernel_sigma"):
