@@ -31,7 +31,8 @@ from pymoo.operators.crossover.ux import UX
 from pymoo.operators.mutation.gauss import GM
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 
-from mol_torchrl.curriculum import CommandSpace, MOEADCurriculum, NSGA2Curriculum, das_dennis, partitions_for
+from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, das_dennis, partitions_for
+from mol_torchrl.task import CommandSpace
 
 try:
     from benchmarks.report import write_section

@@ -27,7 +27,8 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 from pymoo.util.ref_dirs import get_reference_directions
 
-from mol_torchrl.curriculum import CommandSpace, MOEADCurriculum, NSGA2Curriculum, Schedule
+from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, Schedule
+from mol_torchrl.task import CommandSpace
 
 try:
     from benchmarks.report import write_section

@@ -23,11 +23,11 @@ from report import write_section  # this folder's: the script's own folder is fi
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from tqdm import tqdm
 
-from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import OBSERVATION_DIM
 from mol_torchrl.metrics import command_grid, evaluate
 from mol_torchrl.ppo import make_actor_critic
 from mol_torchrl.run import Config, RunDir, make_env
+from mol_torchrl.task import CommandSpace
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -46,10 +46,11 @@ from torchrl.envs import EnvBase, Transform, TransformedEnv
 from torchrl.envs.utils import step_mdp
 
 from mol_torchrl.collectors.curriculum_collector import CurriculumCollector
-from mol_torchrl.curriculum import CommandSpace, NSGA2Curriculum
+from mol_torchrl.curriculum import NSGA2Curriculum
 from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss
 from mol_torchrl.run import Config, build, make_env, rollout_record
+from mol_torchrl.task import CommandSpace
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from mol_torchrl.curriculum import CommandSpace
+from mol_torchrl.task import CommandSpace
 
 
 def test_defaults_and_sampling():

@@ -10,7 +10,6 @@ from tensordict import TensorDict
 from mol_torchrl.curriculum import (
     CURRICULA,
     ADRCurriculum,
-    CommandSpace,
     MOEADCurriculum,
     NSGA2Curriculum,
     ObjectiveSpace,
@@ -23,6 +22,7 @@ from mol_torchrl.curriculum import (
     tchebycheff,
     uniform_crossover,
 )
+from mol_torchrl.task import CommandSpace
 
 OBJECTIVES = ObjectiveSpace()
 

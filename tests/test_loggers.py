@@ -81,4 +81,4 @@ def test_an_unknown_logger_is_refused(capsys):
     with pytest.raises(SystemExit) as exit_:
         ppo_mol.main(["--preset", "smoke", "--logger", "neptune"])
     assert exit_.value.code == 2
-    assert "--logger 'neptune': expected one of ['csv', 'tensorboard', 'wandb', 'mlflow']" in capsys.readouterr().err
+    assert "--logger 'neptune': expected one of csv, tensorboard, wandb, mlflow." in capsys.readouterr().err

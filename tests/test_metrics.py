@@ -6,10 +6,9 @@ from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import step_mdp
 
-from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
-from mol_torchrl.task import VelocityCommand
+from mol_torchrl.task import CommandSpace, VelocityCommand
 
 
 def test_quadrant_density_extremes():

@@ -7,7 +7,8 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mol_torchrl.curriculum import CommandSpace, ObjectiveSpace, simplex_vertices
+from mol_torchrl.curriculum import ObjectiveSpace, simplex_vertices
+from mol_torchrl.task import CommandSpace
 
 
 @pytest.mark.parametrize("d", [2, 3, 4])

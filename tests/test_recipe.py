@@ -11,7 +11,7 @@ import pytest
 from scripts import load
 from torchrl.checkpoint import CheckpointRotation
 
-from mol_torchrl.run import build, parse_config
+from mol_torchrl.run import Config, build, parse_config
 
 compare = load("recipes/compare.py")
 ppo_mol = load("recipes/ppo_mol.py")
@@ -168,7 +168,8 @@ def test_smoke_with_each_flag(tmp_path, flags):
     config = json.loads((tmp_path / "config.json").read_text())
     for flag, value in pairs.items():
         key = flag[2:].replace("-", "_")
-        expected = type(smoke_config[key])(value)  # "5" -> 5.0 for a float field
+        expected = Config.from_flags(**{key: value}).flags()[key]  # "5" -> 5.0, "0,3,6" -> (0, 3, 6)
+        expected = list(expected) if isinstance(expected, tuple) else type(smoke_config[key])(expected)
         assert config[key] == expected != smoke_config[key], flag
     assert config["preset"] == "smoke" and config["total_simulations"] == 48
     saved = json.loads((tmp_path / "metrics.json").read_text())
@@ -314,5 +315,7 @@ def test_every_recipe_says_its_version(capsys):
     from importlib.metadata import version
 
     for script in ("recipes/ppo_mol.py", "recipes/compare.py", "recipes/play.py", "recipes/export.py"):
-        done = subprocess.run([sys.executable, str(ROOT / script), "--version"], capture_output=True, text=True)
-        assert done.returncode == 0 and f"(mol_torchrl {version('mol_torchrl')})" in done.stdout, (script, done)
+        with pytest.raises(SystemExit) as exit_info:
+            load(script).main(["--version"])
+        out = capsys.readouterr().out
+        assert exit_info.value.code in (0, None) and f"(mol_torchrl {version('mol_torchrl')})" in out, (script, out)

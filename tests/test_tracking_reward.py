@@ -118,7 +118,7 @@ def test_fall_penalty_is_subtracted_after_the_floor_and_only_on_a_fall():
     assert terms["reward"].flatten().tolist() == [-20.0, 0.0]
     # the default (and eq. (1) as the paper states it) has no penalty, fall or not
     assert float(tracking_reward(c, v, up, h, torch.zeros(2, 12), CFG, fell=fell).min()) == 0.0
-    with pytest.raises(ValueError, match=r"fall_penalty=-1\.0; expected >= 0"):
+    with pytest.raises(ValueError, match=r"fall_penalty=-1\.0; expected a finite number >= 0"):
         TrackingRewardConfig(fall_penalty=-1.0)
 
 

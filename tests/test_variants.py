@@ -9,7 +9,6 @@ from scripts import load
 from tensordict import TensorDict
 
 from mol_torchrl.curriculum import (
-    CommandSpace,
     Learnability,
     LearningProgress,
     MagnitudeFitness,
@@ -19,6 +18,7 @@ from mol_torchrl.curriculum import (
     parse_curriculum,
 )
 from mol_torchrl.curriculum.variants import variant_options
+from mol_torchrl.task import CommandSpace
 
 SPACE = CommandSpace()
 

@@ -10,10 +10,10 @@ from torchrl.collectors import Collector
 from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from mol_torchrl.curriculum import CommandSpace
 from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.task import (
     REWARD_TERMS,
+    CommandSpace,
     FixedCommands,
     TrackingRewardConfig,
     UniformCommands,

@@ -26,7 +26,6 @@ from mol_torchrl.curriculum.pareto import (
 )
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.curriculum.variants import VARIANTS, Learnability, LearningProgress, MagnitudeFitness, parse_curriculum
-from mol_torchrl.task.command_space import CommandSpace
 
 CURRICULA = {
     "nsga2": NSGA2Curriculum,
@@ -46,7 +45,6 @@ __all__ = [
     "LearningProgress",
     "MagnitudeFitness",
     "VARIANTS",
-    "CommandSpace",
     "Curriculum",
     "MOEADCurriculum",
     "NSGA2Curriculum",
@@ -72,3 +70,15 @@ __all__ = [
     "tchebycheff",
     "uniform_crossover",
 ]
+
+
+def __getattr__(name: str):
+    if name == "CommandSpace":  # moved to mol_torchrl.task
+        import warnings
+
+        from mol_torchrl.task import CommandSpace
+
+        warnings.warn("mol_torchrl.curriculum.CommandSpace is deprecated: import it from mol_torchrl.task.",
+                      DeprecationWarning, stacklevel=2)
+        return CommandSpace
+    raise AttributeError(f"module 'mol_torchrl.curriculum' has no attribute {name!r}")
