@@ -43,7 +43,7 @@ def load_policy(run: Path):
     return cfg, actor
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("runs", nargs="+", type=Path, help="run directories of recipes/ppo_mol.py")
     parser.add_argument("--seeds", nargs="+", type=int, default=[20_000, 20_001, 20_002, 20_003],
@@ -54,7 +54,7 @@ def main() -> None:
                         help="with --perturb-as: only these of its options (push_every goes with push_velocity)")
     parser.add_argument("--section", default="grid_reevaluation", help="the benchmarks/README.md section to write")
     parser.add_argument("--no-write", action="store_true")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     for run in [*args.runs, *([args.perturb_as] if args.perturb_as else [])]:
         if not (run / "config.json").exists():
             parser.error(f"{str(run)!r}: not a run directory (no config.json)")
@@ -101,6 +101,7 @@ def main() -> None:
     print(text)
     if not args.no_write:
         write_section(args.section, text)
+    return text
 
 
 if __name__ == "__main__":

@@ -3,8 +3,6 @@ configs (kills and resumes: tests/test_resume.py)."""
 
 import json
 import shlex
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -14,6 +12,8 @@ from torchrl.checkpoint import CheckpointRotation
 from mol_torchrl.run import Config, build, parse_config
 
 compare = load("recipes/compare.py")
+load("benchmarks/report.py")  # the module a benchmark imports as its sibling `report`
+grid_reevaluation = load("benchmarks/grid_reevaluation.py")
 ppo_mol = load("recipes/ppo_mol.py")
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -239,29 +239,26 @@ def test_existing_run_needs_resume(tmp_path, capsys):
 def test_grid_reevaluation_reproduces_the_recipes_own_evaluation(tmp_path):
     """benchmarks/grid_reevaluation.py, given the recipe's evaluation seed, gives its metrics.json."""
     metrics = smoke(tmp_path, "--seed", "3")
-    script = ROOT / "benchmarks" / "grid_reevaluation.py"
-    result = subprocess.run([sys.executable, str(script), str(tmp_path), "--seeds", "10003", "10004", "--no-write"],
-                            capture_output=True, text=True, check=True)
-    row = next(line for line in result.stdout.splitlines() if line.startswith(f"| {tmp_path.parent.name}/"))
+    text = grid_reevaluation.main([str(tmp_path), "--seeds", "10003", "10004", "--no-write"])
+    row = next(line for line in text.splitlines() if line.startswith(f"| {tmp_path.parent.name}/"))
     recorded, reevaluated = row.split("|")[2:4]
     assert float(recorded) == pytest.approx(metrics["grid_mean_distance"], abs=5e-4)
     assert float(reevaluated.split("/")[0]) == pytest.approx(metrics["grid_mean_distance"], abs=5e-4)
 
 
-def test_grid_reevaluation_under_a_runs_training_perturbations(tmp_path):
+def test_grid_reevaluation_under_a_runs_training_perturbations(tmp_path, capsys):
     """--perturb-as RUN evaluates every run under RUN's robustness options: the nominal run's policy,
     same seed, gets another distance than in its nominal evaluation, and the options that are on are
-    named; a run trained without them is refused as RUN."""
+    named; a run trained without them is refused as RUN. (The script's main, in this process: the
+    command line is the same, without an interpreter's start per call.)"""
     robust, nominal = tmp_path / "robust", tmp_path / "nominal"
     short_smoke(robust, "--push-every", "3", "--push-velocity", "0.5", "--obs-noise", "1.0")
     short_smoke(nominal)
-    script = ROOT / "benchmarks" / "grid_reevaluation.py"
 
     def mean_distance(*extra):
-        result = subprocess.run([sys.executable, str(script), str(nominal), "--seeds", "7", "--no-write", *extra],
-                                capture_output=True, text=True, check=True)
-        row = next(line for line in result.stdout.splitlines() if line.startswith(f"| {tmp_path.name}/nominal"))
-        return float(row.split("|")[3]), result.stdout
+        text = grid_reevaluation.main([str(nominal), "--seeds", "7", "--no-write", *extra])
+        row = next(line for line in text.splitlines() if line.startswith(f"| {tmp_path.name}/nominal"))
+        return float(row.split("|")[3]), text
 
     plain, _ = mean_distance()
     perturbed, text = mean_distance("--perturb-as", str(robust))
@@ -271,15 +268,15 @@ def test_grid_reevaluation_under_a_runs_training_perturbations(tmp_path):
     assert "(obs_noise 1.0)" in text and noise_only != pytest.approx(perturbed, abs=1e-4)
     _, text = mean_distance("--perturb-as", str(robust), "--only", "push_every")
     assert "(push_every 3, push_velocity 0.5)" in text  # a push needs its size too
-    refusals = [(["--perturb-as", str(robust), "--only", "friction"], "none of these is on"),  # robust: no friction
-                (["--only", "obs_noise"], "give --perturb-as")]
+    refusals = [([str(nominal), "--perturb-as", str(robust), "--only", "friction"], "none of these is on"),
+                ([str(nominal), "--only", "obs_noise"], "give --perturb-as"),
+                ([str(robust), "--perturb-as", str(nominal)], "has no robustness option on")]
     for args, message in refusals:
-        refused = subprocess.run([sys.executable, str(script), str(nominal), "--no-write", *args],
-                                 capture_output=True, text=True)
-        assert refused.returncode == 2 and message in refused.stderr, refused.stderr
-    refused = subprocess.run([sys.executable, str(script), str(robust), "--no-write", "--perturb-as", str(nominal)],
-                             capture_output=True, text=True)
-    assert refused.returncode == 2 and "has no robustness option on" in refused.stderr
+        capsys.readouterr()
+        with pytest.raises(SystemExit) as exit_info:
+            grid_reevaluation.main([*args, "--no-write"])
+        err = capsys.readouterr().err
+        assert exit_info.value.code == 2 and message in err, err
 
 
 def test_help_gives_every_flag_a_meaning_and_its_default(capsys, monkeypatch):
