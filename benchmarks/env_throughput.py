@@ -130,7 +130,7 @@ class TorchRLParallel:
         workers = 2 if n >= 2 else 1  # one env cannot be split: at N = 1, one worker
         self.name = f"(c) TorchRL ParallelEnv({workers}) of GymEnv"
         per_worker = n // workers
-        make = lambda: SerialEnv(per_worker, lambda: GymEnv(ENV_ID, control_period=period))  # noqa: E731
+        make = lambda: SerialEnv(per_worker, lambda: GymEnv(ENV_ID, config=QuadrupedConfig(control_period=period)))  # noqa: E731
         self.env = ParallelEnv(workers, make, mp_start_method="fork")
         self.substeps = round(period / 0.005)
         self.td = self.env.reset()

@@ -161,7 +161,7 @@ def test_exploding_physics_inside_a_rollout_never_stops_it():
         (lambda: QuadrupedEnv(config=QuadrupedConfig(control_period=0.021)), "multiple of timestep"),
         (lambda: QuadrupedEnv(robot="/nonexistent.xml"), "is not a file"),
         (lambda: QuadrupedEnv(config=QuadrupedConfig(fall_tilt_degrees=0)), "fall_tilt_degrees=0"),
-        (lambda: QuadrupedEnv(control_periods=0.1), r"unexpected keyword arguments \['control_periods'\]"),
+        (lambda: QuadrupedEnv(control_periods=0.1), "got an unexpected keyword argument 'control_periods'"),
     ],
     ids=["scenario", "no-envs", "negative-envs", "control-period", "robot-path", "fall-tilt", "unknown-keyword"],
 )

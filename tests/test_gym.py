@@ -92,3 +92,18 @@ def test_gym_env_refuses_nan_actions():
     env.reset(seed=0)
     with pytest.raises(ValueError, match="NaN or inf"):
         env.step(np.full(12, np.nan, dtype=np.float32))
+
+
+def test_torchrls_gym_wrapper_builds_the_registered_env_with_a_config():
+    """TorchRL's ``GymEnv(ENV_ID, ...)`` (what benchmarks/env_throughput.py's ParallelEnv row runs):
+    it passes ``frameskip``, which the env refuses in Python's own words so that TorchRL retries
+    without it; the config reaches the env."""
+    from torchrl.envs import GymEnv
+
+    from mol_torchrl.envs import QuadrupedConfig
+
+    env = GymEnv(ENV_ID, config=QuadrupedConfig(episode_steps=5))
+    assert env._env.unwrapped.config.episode_steps == 5
+    rollout = env.rollout(8, break_when_any_done=False)
+    assert rollout["next", "observation"].shape == (8, OBSERVATION_DIM + 3)
+    assert rollout["next", "truncated"][4].item()  # the 5th step ends the episode

@@ -108,7 +108,9 @@ def resolve(robot: str | Path | Robot, config: QuadrupedConfig | None, owner: st
     if legacy:
         unknown = sorted(set(legacy) - set(LEGACY_CONFIG_KEYWORDS) - set(LEGACY_ROBOT_KEYWORDS))
         if unknown:
-            raise TypeError(f"{owner}() got unexpected keyword arguments {unknown}.")
+            # Python's own wording, which callers match (TorchRL's GymEnv retries without ``frameskip``)
+            raise TypeError(f"{owner}() got an unexpected keyword argument {unknown[0]!r}"
+                            + (f" (and {unknown[1:]})" if len(unknown) > 1 else ""))
         given = {k: v for k, v in legacy.items() if v is not None}
         into_config = {k: v for k, v in given.items() if k in LEGACY_CONFIG_KEYWORDS}
         into_robot = {k: v for k, v in given.items() if k in LEGACY_ROBOT_KEYWORDS}
