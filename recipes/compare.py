@@ -28,6 +28,7 @@ from pathlib import Path
 import mol_torchrl
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
+from mol_torchrl.run.records import upgrade
 from mol_torchrl.trials import run_trial
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -111,7 +112,7 @@ def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str 
 
 def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
     """The jobs whose trial wrote its metrics.json, as run_all returns them."""
-    return [{**info, "metrics": json.loads((Path(out) / "metrics.json").read_text())}
+    return [{**info, "metrics": upgrade(json.loads((Path(out) / "metrics.json").read_text()))}
             for info, out, _ in jobs if (Path(out) / "metrics.json").is_file()]
 
 

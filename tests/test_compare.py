@@ -10,6 +10,7 @@ import torch
 from scripts import load
 
 from mol_torchrl.reporting import report, summary, welch_tests
+from mol_torchrl.run import upgrade
 
 ROOT = Path(__file__).resolve().parents[1]
 compare = load("recipes/compare.py")
@@ -135,7 +136,8 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     for trial, ages in ((measured, (0.0, 5.0, 3.0, 3.0)), (unmeasured, (0.0,) * 4)):
         trial["metrics"].update(metrics, curriculum_curve=[{"curriculum/survivor_age_mean": a,
                                                             "curriculum/survivor_age_max": a} for a in ages])
-    text = report([*trials, moead, measured, unmeasured], "Test")
+    # read as compare.py reads metrics.json: through the schema's upgrade (these are schema 1)
+    text = report([{**t, "metrics": upgrade(t["metrics"])} for t in (*trials, moead, measured, unmeasured)], "Test")
     assert "## Where the grid error is" in text and "grid distance, \\|c_xy\\| > 1 (60)" in text
     lines = text.splitlines()
     header = next(line for line in lines if line.startswith("| method |") and "falls at" in line)
@@ -150,6 +152,19 @@ def test_the_report_splits_the_grid_error_and_averages_the_second_half_diagnosti
     assert moead_row.rstrip(" |").endswith("n/a")  # its survivors' age
     back_row = next(line for line in table if line.startswith("| random | back | 2 | "))
     assert back_row.rstrip(" |").endswith("3.0 +- 0.0 (1)")  # the measured trial's second half only
+
+
+def test_the_schema_upgrade_drops_what_an_old_record_did_not_measure():
+    """Schema 1 with ages 0 throughout: not measured, the age keys go (the record is copied, not
+    changed); schema 2 keeps its zeros (it measured them); a newer schema is refused."""
+    rows = [{"curriculum/survivor_age_mean": 0.0, "curriculum/survivor_age_max": 0.0, "curriculum/grid_coverage": 0.5}]
+    old = {"curriculum_curve": rows}
+    assert upgrade(old)["curriculum_curve"] == [{"curriculum/grid_coverage": 0.5}] and old["curriculum_curve"] == rows
+    measured = {"curriculum_curve": [{**rows[0], "curriculum/survivor_age_max": 2.0}]}
+    assert upgrade(measured) == measured
+    assert upgrade({"schema_version": 2, "curriculum_curve": rows})["curriculum_curve"] == rows
+    with pytest.raises(ValueError, match="schema version 3; this version reads up to 2"):
+        upgrade({"schema_version": 3})
 
 
 def test_the_report_lists_every_trial_with_its_seed():

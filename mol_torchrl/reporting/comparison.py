@@ -105,14 +105,6 @@ def logs_per_command(metrics: dict) -> bool:
     size = len(command_grid())
     return all(len(metrics.get(key, ())) == size for key in ("grid_distance_per_command", "grid_fell_per_command"))
 
-def _logs_no_age(run: dict) -> bool:
-    """A trial whose survivors' age is 0 at every generation did not measure it: code before
-    2026-12-14 (diagnostics.py) logged 0 for populations without an ``age`` key (MOEA/D's kept
-    solutions, Random's and ADR's archive selections), where any population that keeps a command
-    for a generation has a positive age."""
-    curve = run["metrics"].get("curriculum_curve") or []
-    return not any(row.get("curriculum/survivor_age_max", 0.0) for row in curve)
-
 def diagnostics_table(trials: list[dict]) -> list[str]:
     """Per method and scenario: the grid error at fast and slow commands, and what the curriculum
     trained on (second-half means of the diagnostics), each a mean +- std over the seeds that
@@ -130,9 +122,6 @@ def diagnostics_table(trials: list[dict]) -> list[str]:
     for (method, scenario), runs in sorted(group(usable).items(), key=lambda kv: (kv[0][1], kv[0][0])):
         rows = [{**fast_and_slow(r["metrics"]), **{d.key: second_half_mean(r["metrics"], d.key) for d in DIAGNOSTICS}}
                 for r in runs]
-        for run, row in zip(runs, rows):
-            if _logs_no_age(run):
-                row["curriculum/survivor_age_mean"] = math.nan
         cells = []
         for key, _, digits in columns:
             v = np.array([row[key] for row in rows])

@@ -27,7 +27,7 @@ from mol_torchrl.run.config import (
     validate,
 )
 from mol_torchrl.run.measure import eval_draw_seed, evaluate_grid, evaluation_due, final_metrics, rollout_record
-from mol_torchrl.run.records import SCHEMA_VERSION, FinalMetrics, RolloutRecord, Timer, peak_rss_mb
+from mol_torchrl.run.records import SCHEMA_VERSION, FinalMetrics, RolloutRecord, Timer, peak_rss_mb, upgrade
 from mol_torchrl.run.run_dir import RunDir, write_atomically
 from mol_torchrl.run.views import log_to_viewer, write_figures
 
@@ -63,6 +63,7 @@ __all__ = [
     "parse_config",
     "peak_rss_mb",
     "rollout_record",
+    "upgrade",
     "validate",
     "write_atomically",
     "write_figures",

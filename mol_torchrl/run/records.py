@@ -105,6 +105,33 @@ class FinalMetrics:
         return cls(**values)
 
 
+AGE_KEYS = ("curriculum/survivor_age_mean", "curriculum/survivor_age_max")
+
+
+def upgrade(values: dict) -> dict:
+    """A metrics.json of any schema, in this schema's terms (a copy): what an older record did
+    not measure is absent, never a stand-in value. The report reads records through this, so it
+    tests keys, not dates or code versions.
+
+    Schema 1 -> 2: a trial whose survivors' age is 0 at every generation did not measure it (the
+    diagnostics before 2026-12-14 logged 0 for populations without an ``age`` key: MOEA/D's kept
+    solutions, Random's and ADR's archive selections; any population that keeps a command for a
+    generation has a positive age): its age keys are dropped. The draws of schema 2 (``*_draws``)
+    stay absent: a schema-1 trial had one draw, its ``grid_mean_distance``.
+    """
+    values = json.loads(json.dumps(values))  # a deep copy of JSON data
+    version = values.get("schema_version", 1)
+    if version > SCHEMA_VERSION:
+        raise ValueError(f"metrics.json schema version {version}; this version reads up to {SCHEMA_VERSION}.")
+    if version == 1:
+        curve = values.get("curriculum_curve") or []
+        if not any(row.get("curriculum/survivor_age_max", 0.0) for row in curve):
+            for row in curve:
+                for key in AGE_KEYS:
+                    row.pop(key, None)
+    return values
+
+
 def peak_rss_mb() -> float:
     """The peak resident memory of this process, MiB (Linux reports KiB, macOS bytes)."""
     import resource  # Unix only: imported where it is used
