@@ -49,7 +49,7 @@ from mol_torchrl.collectors.curriculum_collector import CurriculumCollector
 from mol_torchrl.curriculum import NSGA2Curriculum
 from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.ppo import collection_policy, make_actor_critic, make_loss
-from mol_torchrl.run import Config, build, make_env, rollout_record
+from mol_torchrl.run import Config, PPOSettings, build, make_env, rollout_record
 from mol_torchrl.task import CommandSpace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -480,7 +480,7 @@ def main() -> None:
     text = (f"Median of {args.rounds} interleaved rollouts of {STEPS} steps per layer; torch {torch.__version__}, "
             f"{cores} of the machine's {os.cpu_count()} cores for every layer (MuJoCo's pool and PPO); the recipe's "
             f"defaults but N and the period "
-            f"(PPO: {Config.updates_per_rollout} epochs x {Config.minibatches} minibatches "
+            f"(PPO: {PPOSettings.updates_per_rollout} epochs x {PPOSettings.minibatches} minibatches "
             f"per rollout, compiled); physics share: the layer's seconds inside `Batch.step` over its wall time; "
             f"steps with a reset: the share of a rollout's batch steps at which some env's episode ended (each one "
             f"a partial reset; (b)'s random policy and the untrained actor fall often).\n\n" + "\n".join(rows))

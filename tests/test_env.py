@@ -1,5 +1,6 @@
 """QuadrupedEnv: specs, resets, seeding, stability, instability handling and input errors."""
 
+import dataclasses
 import re
 
 import numpy as np
@@ -7,7 +8,7 @@ import pytest
 import torch
 from torchrl.envs.utils import check_env_specs
 
-from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robot
+from mol_torchrl.envs import OBSERVATION_DIM, SCENARIOS, QuadrupedConfig, QuadrupedEnv, Robot, get_robot
 
 
 @pytest.mark.parametrize("scenario", sorted(SCENARIOS))
@@ -178,13 +179,16 @@ def test_the_keywords_before_config_still_work_and_warn():
 
     with pytest.warns(DeprecationWarning, match=r"QuadrupedEnv\(control_period=..., model_path=...\) is deprecated"):
         old = QuadrupedEnv(4, control_period=0.1, model_path=DEFAULT_MODEL, seed=0)
-    new = QuadrupedEnv(4, robot=DEFAULT_MODEL, config=QuadrupedConfig(control_period=0.1), seed=0)
-    assert old.config == new.config and old.robot.model_path == new.robot.model_path
+    robot = dataclasses.replace(get_robot("quadruped"), model_path=DEFAULT_MODEL)  # the warning's spelling
+    new = QuadrupedEnv(4, robot=robot, config=QuadrupedConfig(control_period=0.1), seed=0)
+    assert old.config == new.config and old.robot == new.robot and old.nominal_height == new.nominal_height
     torch.manual_seed(0)
     a = old.rollout(5, break_when_any_done=False)
     torch.manual_seed(0)
     b = new.rollout(5, break_when_any_done=False)
     assert torch.equal(a["next", "observation"], b["next", "observation"])
+    bare = QuadrupedEnv(1, robot=DEFAULT_MODEL)  # a bare MJCF: the keyframe's height, as the warning says
+    assert bare.nominal_height != old.nominal_height == 0.28
     with pytest.warns(DeprecationWarning, match=r"QuadrupedGymEnv\(episode_steps=...\) is deprecated"):
         gym_env = QuadrupedGymEnv(episode_steps=7)
     assert gym_env.config == QuadrupedGymEnv(config=QuadrupedConfig(episode_steps=7)).config
@@ -243,3 +247,16 @@ def test_other_model_through_a_joint_mapping(tmp_path):
     torch.manual_seed(0)
     b = ref.rollout(20, break_when_any_done=False)
     assert torch.equal(a["next", "observation"], b["next", "observation"])
+
+
+def test_a_simulator_refuses_a_config_the_robot_has_not_resolved():
+    """``QuadrupedConfig()`` leaves the action scale and fall height to the robot: a simulator built
+    on it directly is refused, naming ``resolve``; resolved, it steps."""
+    from mol_torchrl.envs import get_scenario, load_quadruped, make_simulator, resolve
+
+    model = load_quadruped(scenario=get_scenario("nominal"))
+    with pytest.raises(ValueError, match=r"action_scale=None, fall_height=None.*resolve\(robot, config\)"):
+        make_simulator("cpu", model, 2, get_scenario("nominal"), QuadrupedConfig(), device="cpu", seed=0, nthread=1)
+    _, config = resolve("quadruped", QuadrupedConfig())
+    assert (config.action_scale, config.fall_height) == (0.5, 0.12)
+    make_simulator("cpu", model, 2, get_scenario("nominal"), config, device="cpu", seed=0, nthread=1).reset()

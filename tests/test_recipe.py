@@ -210,6 +210,8 @@ def test_paper_preset_settings():
         (["--control-period", "0.013"], "--control-period 0.013: must be a positive multiple of timestep=0.005"),
         (["--fall-penalty", "nan"], "--fall-penalty nan: expected a finite number >= 0"),
         (["--friction", "1"], "--friction '1.0': expected 'low,high' (two numbers)"),
+        (["--robot", "nowhere.xml"], "--robot 'nowhere.xml': expected one of the named robots or the path of an MJCF"),
+        (["--control-period", "nan"], "--control-period nan: timestep=0.005: expected finite positive seconds"),
         (["--preset", "huge"], "--preset 'huge'"),
     ],
 )

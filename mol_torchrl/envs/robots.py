@@ -114,9 +114,12 @@ def resolve(robot: str | Path | Robot, config: QuadrupedConfig | None, owner: st
         given = {k: v for k, v in legacy.items() if v is not None}
         into_config = {k: v for k, v in given.items() if k in LEGACY_CONFIG_KEYWORDS}
         into_robot = {k: v for k, v in given.items() if k in LEGACY_ROBOT_KEYWORDS}
-        warnings.warn(f"{owner}({', '.join(f'{k}=...' for k in given)}) is deprecated since 0.2: pass "
-                      "config=QuadrupedConfig(...) for the settings and robot=Robot(...) (or a name or an MJCF "
-                      "path) for the model; the keywords go after 0.2.", DeprecationWarning, stacklevel=stacklevel)
+        if given:
+            warnings.warn(f"{owner}({', '.join(f'{k}=...' for k in given)}) is deprecated: pass "
+                          "config=QuadrupedConfig(...) for the settings and robot=... for the model (model_path=P "
+                          "with the robot's constants: robot=dataclasses.replace(get_robot(name), model_path=P); "
+                          "robot=P alone is a bare MJCF with the default constants and its keyframe's height); the "
+                          "keywords may go after 0.2.0.", DeprecationWarning, stacklevel=stacklevel)
         config = dataclasses.replace(config, **into_config)
         if "model_path" in into_robot:
             into_robot["model_path"] = Path(into_robot["model_path"])

@@ -36,12 +36,14 @@ def given_flags(argv: Sequence[str]) -> set[str]:
 
 
 def _preset(argv: Sequence[str]) -> str | None:
+    """The preset ``argv`` names (the last, as for any flag given twice)."""
+    preset = None
     for k, token in enumerate(argv):
         if token == "--preset" and k + 1 < len(argv):
-            return argv[k + 1]
-        if token.startswith("--preset="):
-            return token.split("=", 1)[1]
-    return None
+            preset = argv[k + 1]
+        elif token.startswith("--preset="):
+            preset = token.split("=", 1)[1]
+    return preset
 
 
 def parse_config(argv: Sequence[str] | None = None) -> Config:
@@ -78,7 +80,10 @@ def resumed(cfg: Config, given: set[str]) -> Config:
     unknown = sorted(set(saved) - set(flags()))
     if unknown:
         raise Refusal(f"--resume: {saved_path} has fields this version does not know: {unknown}.")
-    run = Config.from_flags(**saved)
+    try:
+        run = Config.from_flags(**saved)
+    except (TypeError, ValueError) as err:
+        raise Refusal(f"--resume: {saved_path} holds a setting this version cannot read ({err}).") from None
     mine, theirs = cfg.flags(), run.flags()
     differing = sorted(name for name in given if name not in CHANGEABLE_ON_RESUME and mine[name] != theirs[name])
     if differing:

@@ -35,11 +35,18 @@ def _flag(name: str) -> str:
     return "--" + name.replace("_", "-")
 
 
+def _whole(text: str) -> int:
+    value = float(text)  # "50" and an older config.json's "50.0"
+    if not value.is_integer():
+        raise ValueError(text)
+    return int(value)
+
+
 def _comma_separated(kind: type, metavar: str):
     """A tuple field written as one comma-separated word (``--crossover 0.5,0.3,0.0``; ``""``: empty)."""
     def parse(text: str) -> tuple:
         try:
-            return tuple(kind(v) for v in text.split(",")) if text else ()
+            return tuple((_whole if kind is int else kind)(v) for v in text.split(",")) if text else ()
         except ValueError:
             raise ValueError(f"{text!r}: expected comma-separated {'integers' if kind is int else 'numbers'}") from None
 
@@ -63,7 +70,7 @@ def _owned(flag: str, value, check: Callable[[], Any], name: str | None = None) 
         message, name = str(err), name or flag
         for prefix in (f"{name}={value!r}", f"{name}={value}", f"{name} {value!r}", f"{_flag(name)} {value!r}"):
             if message.startswith(prefix):
-                message = message[len(prefix):].lstrip(";: ")
+                message = message[len(prefix):].lstrip(";:, ")
                 break
         raise Refusal(f"{_flag(flag)} {value!r}: {message}") from None
 
@@ -117,6 +124,8 @@ class EnvSettings:
     def check(self) -> None:
         _owned("scenario", self.scenario, lambda: get_scenario(self.scenario))
         _owned("robot", self.robot, lambda: get_robot(self.robot))
+        _expect("robot", self.robot, get_robot(self.robot).model_path.is_file(),
+                "one of the named robots or the path of an MJCF file that exists")
         _expect("backend", self.backend, self.backend in BACKENDS, f"one of {list(BACKENDS)}")
         _expect("num_envs", self.num_envs, self.num_envs > 0, "a positive number")
         # QuadrupedConfig owns the timing: each field checked alone, so that its refusal names it

@@ -59,6 +59,10 @@ class Simulator(abc.ABC):
     supports_robustness = False
 
     def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig):
+        if config.action_scale is None or config.fall_height is None:
+            raise ValueError(f"config action_scale={config.action_scale}, fall_height={config.fall_height}: a "
+                             "simulator needs the robot's values; resolve the config first "
+                             "(mol_torchrl.envs.resolve(robot, config), as the envs do).")
         if config.robustness.enabled and not self.supports_robustness:
             raise ValueError(f"robustness={config.robustness}: {type(self).__name__} has no robustness options "
                              "yet; use backend='cpu'.")
