@@ -15,14 +15,10 @@ from pathlib import Path
 
 import mol_torchrl
 from mol_torchrl.cli import Refusal, refusals, refuse, tyro_cli
-from mol_torchrl.run.config import CHANGEABLE_ON_RESUME, PRESETS, RECORDS, Config, flags, validate
+from mol_torchrl.run.config import CHANGEABLE_ON_RESUME, PRESETS, RECORDS, Config, flag, flags, validate
 
 PROG = "ppo_mol.py"  # the recipe the refusals name
 DESCRIPTION = "Train a command-following quadruped with PPO and a Multi-Objective Learning curriculum."
-
-
-def _flag(name: str) -> str:
-    return "--" + name.replace("_", "-")
 
 
 def given_flags(argv: Sequence[str]) -> set[str]:
@@ -87,8 +83,8 @@ def resumed(cfg: Config, given: set[str]) -> Config:
     mine, theirs = cfg.flags(), run.flags()
     differing = sorted(name for name in given if name not in CHANGEABLE_ON_RESUME and mine[name] != theirs[name])
     if differing:
-        detail = ", ".join(f"{_flag(n)} {mine[n]!r} (the run has {theirs[n]!r})" for n in differing)
-        allowed = ", ".join(_flag(n) for n in sorted(set(CHANGEABLE_ON_RESUME) - {"resume", "out"}))
+        detail = ", ".join(f"{flag(n)} {mine[n]!r} (the run has {theirs[n]!r})" for n in differing)
+        allowed = ", ".join(flag(n) for n in sorted(set(CHANGEABLE_ON_RESUME) - {"resume", "out"}))
         raise Refusal(f"--resume would change the run: {detail}. A resumed run keeps its config; "
                       f"only {allowed} may change.")
     changes = {name: mine[name] for name in given if name in CHANGEABLE_ON_RESUME}

@@ -31,7 +31,8 @@ from mol_torchrl.task import TrackingRewardConfig
 from mol_torchrl.viz import parse_mode
 
 
-def _flag(name: str) -> str:
+def flag(name: str) -> str:
+    """The command-line flag of a flat setting name: ``num_envs`` -> ``--num-envs``."""
     return "--" + name.replace("_", "-")
 
 
@@ -61,23 +62,23 @@ Generations = _comma_separated(int, "G0,G1,...")
 Range = _comma_separated(float, "LOW,HIGH")
 
 
-def _owned(flag: str, value, check: Callable[[], Any], name: str | None = None) -> None:
+def _owned(setting: str, value, check: Callable[[], Any], name: str | None = None) -> None:
     """Run a component's own check; its refusal, named by the flag the user gave (the component's
     own ``name=value`` prefix, when it starts with one, left out: the flag says it)."""
     try:
         check()
     except (TypeError, ValueError) as err:
-        message, name = str(err), name or flag
-        for prefix in (f"{name}={value!r}", f"{name}={value}", f"{name} {value!r}", f"{_flag(name)} {value!r}"):
+        message, name = str(err), name or setting
+        for prefix in (f"{name}={value!r}", f"{name}={value}", f"{name} {value!r}", f"{flag(name)} {value!r}"):
             if message.startswith(prefix):
                 message = message[len(prefix):].lstrip(";:, ")
                 break
-        raise Refusal(f"{_flag(flag)} {value!r}: {message}") from None
+        raise Refusal(f"{flag(setting)} {value!r}: {message}") from None
 
 
-def _expect(flag: str, value, ok: bool, expected: str) -> None:
+def _expect(setting: str, value, ok: bool, expected: str) -> None:
     if not ok:
-        raise Refusal(f"{_flag(flag)} {value!r}: expected {expected}.")
+        raise Refusal(f"{flag(setting)} {value!r}: expected {expected}.")
 
 
 def _finite(x) -> bool:
@@ -273,8 +274,8 @@ class Config:
     # ---------------------------------------------------------------- flat names
     def flags(self) -> dict[str, Any]:
         """The settings by flat name (config.json's layout; tuples as lists there)."""
-        return {name: getattr(getattr(self, flag.section) if flag.section else self, flag.field)
-                for name, flag in flags().items()}
+        return {name: getattr(getattr(self, where.section) if where.section else self, where.field)
+                for name, where in flags().items()}
 
     @classmethod
     def from_flags(cls, **values) -> Config:
@@ -290,10 +291,10 @@ class Config:
             raise TypeError(f"unknown settings {unknown}; expected some of {sorted(known)}.")
         changes: dict[str | None, dict] = {}
         for name, value in values.items():
-            flag = known[name]
-            if flag.parse is not None:
-                value = flag.parse(value) if isinstance(value, str) else tuple(value)
-            changes.setdefault(flag.section, {})[flag.field] = value
+            where = known[name]
+            if where.parse is not None:
+                value = where.parse(value) if isinstance(value, str) else tuple(value)
+            changes.setdefault(where.section, {})[where.field] = value
         sections = {name: dataclasses.replace(getattr(self, name), **fields)
                     for name, fields in changes.items() if name is not None}
         return dataclasses.replace(self, **changes.get(None, {}), **sections)
