@@ -8,7 +8,11 @@ objectives for them (uniform random in [0, 1]^4, the same arrays for every conte
   (ours does none; pymoo's default is on, and it dominated pymoo's time at n = 10 000);
 - pymoo RankAndCrowding alone: the survival of 2n -> n on the same data;
 - MOEA/D (ours): full ask + tell with the Das-Dennis weights nearest n (56, 969, 9 880);
-- pymoo MOEAD (Tchebycheff): one generation = n ask/tell of one offspring each (its loop).
+- pymoo MOEAD (Tchebycheff): one generation = n ask/tell of one offspring each (its loop);
+- NSGA-III (ours): full ask + tell (random mating, crossover, mutation, reference-direction survival
+  of 2n -> n) with the most Das-Dennis directions that n holds (35, 969, 9 880);
+- pymoo NSGA3: full ask + tell with the same directions and operators (UX, GM), duplicate
+  elimination off, n <= 1 000 (at 10 000 its [2n, R] distance matrix alone is 1.6 GB).
 Median over generations after a warm-up; figures to benchmarks/README.md.
 
     python benchmarks/curriculum_speed.py [--sizes 50 1000 10000]
@@ -24,6 +28,7 @@ import numpy as np
 import torch
 from pymoo.algorithms.moo.moead import MOEAD
 from pymoo.algorithms.moo.nsga2 import NSGA2
+from pymoo.algorithms.moo.nsga3 import NSGA3
 from pymoo.core.population import Population
 from pymoo.core.problem import Problem
 from pymoo.decomposition.tchebicheff import Tchebicheff
@@ -31,7 +36,7 @@ from pymoo.operators.crossover.ux import UX
 from pymoo.operators.mutation.gauss import GM
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 
-from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, das_dennis, partitions_for
+from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, NSGA3Curriculum, das_dennis, partitions_for
 from mol_torchrl.task import CommandSpace
 
 try:
@@ -65,7 +70,10 @@ def time_ours(algo, batches):
 
 def time_pymoo_nsga2(n, batches):
     # no duplicate elimination: ours does none, and pymoo's default O(n^2) check dominated at n = 10 000
-    algo = NSGA2(pop_size=n, crossover=UX(), mutation=GM(), eliminate_duplicates=False)
+    return time_pymoo(NSGA2(pop_size=n, crossover=UX(), mutation=GM(), eliminate_duplicates=False), batches)
+
+
+def time_pymoo(algo, batches):
     algo.setup(Commands(), seed=0)
     times = []
     for f in batches:
@@ -130,6 +138,13 @@ def main() -> None:
         results[f"MOEA/D (ours, {k} weights)"] = time_ours(MOEADCurriculum(space, n, seed=0), moead_batches)
         if n <= 1000:
             results[f"pymoo MOEAD (Tchebycheff, {k} weights)"] = time_pymoo_moead(k, h, data(k, 3))
+        nsga3 = NSGA3Curriculum(space, n, seed=0)
+        r = nsga3.reference_directions.shape[0]
+        results[f"NSGA-III (ours, {r} directions)"] = time_ours(nsga3, batches)
+        if n <= 1000:
+            pymoo_nsga3 = NSGA3(nsga3.reference_directions.cpu().numpy(), pop_size=n, crossover=UX(), mutation=GM(),
+                                eliminate_duplicates=False)
+            results[f"pymoo NSGA3 (ask + tell, {r} directions)"] = time_pymoo(pymoo_nsga3, batches)
         ref = results["pymoo NSGA2 (ask + tell)"]
         for name, seconds in results.items():
             print(f"n={n:6d} {name:42s} {seconds * 1e3:10.2f} ms   {seconds / ref:6.2f}x pymoo NSGA2", flush=True)
@@ -137,7 +152,8 @@ def main() -> None:
     text = (
         "Objectives uniform in [0, 1]^4; 2 CPU threads; median over generations after a warm-up. pymoo MOEAD "
         "runs one offspring per ask/tell (its own loop), so a generation is n of them; at n = 10 000 it is "
-        "skipped (minutes per generation).\n\n" + "\n".join(rows)
+        "skipped (minutes per generation); so is pymoo NSGA3 (its [2n, R] distance matrix: 1.6 GB).\n\n"
+        + "\n".join(rows)
     )
     if not args.no_write:
         write_section("curriculum_speed", text)

@@ -92,7 +92,7 @@ def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
     assert metrics["simulations"] >= 48
 
 
-@pytest.mark.parametrize("curriculum", ["nsga2", "moead", "adr", "random", "nsga2+magnitude+immigrants",
+@pytest.mark.parametrize("curriculum", ["nsga2", "moead", "nsga3", "adr", "random", "nsga2+magnitude+immigrants",
                                         "moead+progress"])
 def test_smoke_every_curriculum(tmp_path, curriculum):
     metrics = short_smoke(tmp_path, "--curriculum", curriculum)

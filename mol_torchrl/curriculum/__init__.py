@@ -1,10 +1,11 @@
-"""Command curricula: command and objective spaces, operators, NSGA-II, MOEA/D, ADR and Random."""
+"""Command curricula: command and objective spaces, operators, NSGA-II, MOEA/D, NSGA-III, ADR and Random."""
 
 from mol_torchrl.curriculum.adr import ADRCurriculum
 from mol_torchrl.curriculum.archive import CommandArchive
 from mol_torchrl.curriculum.base import Bounds, Curriculum, Immigrants, VariantValues
 from mol_torchrl.curriculum.moead import MOEADCurriculum, das_dennis, partitions_for, tchebycheff
 from mol_torchrl.curriculum.nsga2 import NSGA2Curriculum
+from mol_torchrl.curriculum.nsga3 import NSGA3Curriculum
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace, simplex_vertices
 from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
@@ -24,12 +25,14 @@ from mol_torchrl.curriculum.pareto import (
     front_order,
     rank_and_crowding,
 )
+from mol_torchrl.curriculum.reference_survival import HyperplaneNormalization, reference_direction_survival
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.curriculum.variants import VARIANTS, Learnability, LearningProgress, MagnitudeFitness, parse_curriculum
 
 CURRICULA = {
     "nsga2": NSGA2Curriculum,
     "moead": MOEADCurriculum,
+    "nsga3": NSGA3Curriculum,
     "adr": ADRCurriculum,
     "random": RandomCurriculum,
 }
@@ -48,6 +51,7 @@ __all__ = [
     "Curriculum",
     "MOEADCurriculum",
     "NSGA2Curriculum",
+    "NSGA3Curriculum",
     "ObjectiveSpace",
     "PAPER_CROSSOVER",
     "PAPER_MUTATION",
@@ -61,10 +65,12 @@ __all__ = [
     "fast_non_dominated_sort",
     "front_order",
     "gaussian_mutation",
+    "HyperplaneNormalization",
     "make_offspring",
     "parse_curriculum",
     "partitions_for",
     "rank_and_crowding",
+    "reference_direction_survival",
     "reflect_into",
     "simplex_vertices",
     "tchebycheff",

@@ -78,10 +78,11 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
 
 
 def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
-    """The curriculum named by ``--curriculum``: the paper's (nsga2, moead, adr, random) or a MOL
-    variant of one of them (``nsga2+magnitude``: see mol_torchrl.curriculum.variants)."""
+    """The curriculum named by ``--curriculum``: the paper's (nsga2, moead, adr, random), NSGA-III
+    (nsga3), or a MOL variant of one of the paper's (``nsga2+magnitude``: see
+    mol_torchrl.curriculum.variants)."""
     name, variants = parse_curriculum(cfg.curriculum.method)
-    options = cfg.curriculum.schedules() if name in ("nsga2", "moead") else {}
+    options = cfg.curriculum.schedules() if name in ("nsga2", "moead", "nsga3") else {}
     options.update(variant_options(variants, space, name))
     return CURRICULA[name](space, cfg.env.num_envs, seed=cfg.seed, device=cfg.env.device, **options)
 

@@ -162,15 +162,15 @@ class RewardSettings:
 class CurriculumSettings:
     """The curriculum and the evolutionary curricula's operator schedules."""
 
-    # nsga2 | moead | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...
+    # nsga2 | moead | nsga3 | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...
     method: Annotated[str, tyro.conf.arg(name="curriculum")] = "nsga2"
-    crossover: Numbers = (0.5, 0.3, 0.0)  # NSGA-II / MOEA/D crossover probability at the generations of schedule_at
+    crossover: Numbers = (0.5, 0.3, 0.0)  # NSGA-II/MOEA/D/NSGA-III crossover probability at schedule_at's generations
     mutation: Numbers = (0.8, 0.6, 0.4)  # their mutation probability at the generations of schedule_at
     strength: Numbers = (0.1, 0.05, 0.01)  # their mutation strength (Gaussian std, normalised) at those generations
     schedule_at: Generations = (0, 50, 100)  # the generations the operator schedules change at, comma-separated
 
     def schedules(self) -> dict[str, Schedule]:
-        """NSGA-II's and MOEA/D's operator schedules: each value at each generation of ``schedule_at``."""
+        """The operator schedules of NSGA-II, MOEA/D and NSGA-III: each value at each generation of ``schedule_at``."""
         out = {}
         for name, high in (("crossover", 1.0), ("mutation", 1.0), ("strength", math.inf)):
             values = getattr(self, name)
