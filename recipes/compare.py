@@ -92,8 +92,10 @@ def trial_command(out: Path, method: str, scenario: str, seed: int, preset: str 
     return command
 
 
-def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str | None, workers: int) -> list[dict]:
-    """Run trials on the local machine (``workers`` at a time) or on Ray (one CPU-bound task each)."""
+def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str | None, workers: int,
+            cpus_per_trial: float = 2) -> list[dict]:
+    """Run trials on the local machine (``workers`` at a time) or on Ray (a task each, reserving
+    ``cpus_per_trial`` of the cluster's CPUs)."""
     if backend == "ray":
         import ray
 
@@ -102,7 +104,7 @@ def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str 
                      _node_ip_address="127.0.0.1")
         else:
             ray.init(address=address, ignore_reinit_error=True, log_to_driver=False)
-        remote = ray.remote(num_cpus=2)(run_trial)
+        remote = ray.remote(num_cpus=cpus_per_trial)(run_trial)
         results = ray.get([remote.remote(out, command) for _, out, command in jobs])
     else:
         with ThreadPoolExecutor(max_workers=workers) as pool:
@@ -129,6 +131,9 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--backend", choices=("local", "ray"), default="local")
     parser.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
     parser.add_argument("--workers", type=int, default=None, help="local trials at a time (default: preset's, or 1)")
+    parser.add_argument("--cpus-per-trial", type=float, default=2,
+                        help="Ray: CPUs each trial reserves (default 2: MuJoCo's pool and the PPO update; 1 with "
+                             "--trial-args '--threads 1')")
     parser.add_argument("--out", default=None, help="default: the preset's, or runs/compare")
     parser.add_argument("--no-section", action="store_true", help="do not write the report into benchmarks/README.md")
     parser.add_argument("--report-only", action="store_true",
@@ -144,6 +149,8 @@ def main(argv=None) -> list[dict]:
     workers = args.workers if args.workers is not None else preset.get("workers", 1)
     if workers < 1:
         parser.error(f"--workers {workers}: expected >= 1.")
+    if not args.cpus_per_trial > 0:
+        parser.error(f"--cpus-per-trial {args.cpus_per_trial}: expected > 0.")
 
     out = Path(args.out or preset.get("out", "runs/compare"))
     out = out if out.is_absolute() or args.out else ROOT / out
@@ -183,7 +190,7 @@ def main(argv=None) -> list[dict]:
             parser.error(f"--report-only: none of the {len(jobs)} trials under {out} has finished.")
     else:
         print(f"{len(jobs)} trials on the {args.backend} backend -> {out}", flush=True)
-        trials = run_all(jobs, args.backend, args.address, workers)
+        trials = run_all(jobs, args.backend, args.address, workers, args.cpus_per_trial)
         (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, title)
     (out / "report.md").write_text(text)

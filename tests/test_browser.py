@@ -10,6 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import torch
+from scripts import load
 
 from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, front_order
 from mol_torchrl.viz import RerunStream, rank_colors
@@ -102,10 +103,9 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     import time
 
     recording = tmp_path / "run.rrd"
-    root = Path(__file__).resolve().parents[1]
-    subprocess.run([sys.executable, str(root / "recipes" / "ppo_mol.py"), "--preset", "smoke", "--episode-steps", "20",
-                    "--out", str(tmp_path / "run"), "--rerun", f"save:{recording}"], check=True,
-                   stdout=subprocess.DEVNULL)
+    # the recipe's main, in this process (an interpreter's imports cost more than the run)
+    load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "run"),
+                                     "--rerun", f"save:{recording}"])
     web, grpc = free_port(), free_port()
     rerun = Path(sys.executable).with_name("rerun")
     # its own session: the entry point starts the viewer binary as a child, and both must go

@@ -1,5 +1,5 @@
-"""recipes/compare.py: a tiny grid on the local backend and on a real local Ray, same numbers;
-the aggregation (t-tests, report, figures) on known values."""
+"""recipes/compare.py: a rerun skips finished trials; the aggregation (t-tests, report, figures)
+on known values. Its Ray backend is tested in tests/test_compare_faults.py."""
 
 import json
 from pathlib import Path
@@ -16,28 +16,11 @@ ROOT = Path(__file__).resolve().parents[1]
 compare = load("recipes/compare.py")
 
 SHORT = ["--trial-preset", "smoke", "--trial-args", "--episode-steps 10"]  # what the plumbing needs
-TINY = ["--methods", "nsga2", "--scenarios", "nominal", "--seeds", "0", "1", *SHORT]
 
 
 def per_seed(trials):
     return {(t["method"], t["seed"]): (t["metrics"]["grid_mean_distance"], t["metrics"]["mean_reward_curve"])
             for t in trials}
-
-
-@pytest.mark.xdist_group("ray")  # see tests/test_compare_faults.py: its Ray test kills Ray workers by name
-def test_tiny_grid_local_and_ray_give_the_same_numbers(tmp_path):
-    ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
-    local = compare.main([*TINY, "--out", str(tmp_path / "local"), "--workers", "2"])
-    assert len(local) == 2
-    assert (tmp_path / "local" / "report.md").read_text().startswith("# Comparison")
-    for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
-        assert (tmp_path / "local" / "figures" / name).is_file()
-    try:
-        on_ray = compare.main([*TINY, "--out", str(tmp_path / "ray"), "--backend", "ray"])
-    finally:
-        ray.shutdown()
-    assert per_seed(on_ray) == per_seed(local)
-    assert len({v[0] for v in per_seed(local).values()}) > 1  # the seeds differ
 
 
 def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path):

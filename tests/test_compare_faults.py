@@ -1,10 +1,15 @@
-"""recipes/compare.py under faults: a trial process killed mid-run is resumed from its checkpoint
-and ends with the metrics of an uninterrupted run, on the local backend and on Ray; a Ray worker
-killed mid-trial loses no finished trial (Ray retries the task, which skips finished trials and
-resumes the killed one; the trial's process dies with its worker rather than living on)."""
+"""recipes/compare.py on a real local Ray and under faults: a two-trial grid gives the same
+numbers on Ray as on the local backend; a trial process killed mid-run is resumed from its
+checkpoint and ends with the metrics of an uninterrupted run, on the local backend and on Ray; a
+Ray worker killed mid-trial loses no finished trial (Ray retries the task, which skips finished
+trials and resumes the killed one; the trial's process dies with its worker rather than living on).
+
+The tests share one uninterrupted run of the grid and one local Ray (each costs tens of seconds
+on 2 cores): they run in one xdist group, so in one worker, where module fixtures are made once."""
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import threading
@@ -20,7 +25,7 @@ compare = load("recipes/compare.py")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-TRIAL_ARGS = "--episode-steps 30 --total-simulations 64"
+TRIAL_ARGS = "--episode-steps 30 --total-simulations 64 --threads 1"
 SAME = ("grid_mean_distance", "mean_reward_curve", "eval_curve", "population_mean_distance", "simulations")
 
 
@@ -47,14 +52,46 @@ def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: flo
         time.sleep(0.05)
 
 
+def per_seed(trials: list[dict]) -> dict:
+    return {t["seed"]: {key: t["metrics"][key] for key in SAME} for t in trials}
+
+
 @pytest.fixture(scope="module")
-def expected(tmp_path_factory) -> dict:
-    """The trial, uninterrupted (once for both tests)."""
-    trials = compare.main(grid(tmp_path_factory.mktemp("reference")))
-    return trials[0]["metrics"]
+def uninterrupted(tmp_path_factory) -> tuple[Path, list[dict]]:
+    """The grid's two trials (seeds 0 and 1), uninterrupted, two at a time: their out and trials."""
+    out = tmp_path_factory.mktemp("reference")
+    return out, compare.main([*grid(out, seeds=("0", "1")), "--workers", "2"])
 
 
-@pytest.mark.xdist_group("ray")  # with the Ray tests: the reference fixture is computed once
+@pytest.fixture(scope="module")
+def expected(uninterrupted) -> dict:
+    """Seed 0's uninterrupted metrics, the faulty runs' reference."""
+    return next(t["metrics"] for t in uninterrupted[1] if t["seed"] == 0)
+
+
+@pytest.fixture(scope="module")
+def local_ray():
+    """One local Ray for this module's tests; compare.py's own ``ray.init`` joins it."""
+    ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+    ray.init(ignore_reinit_error=True, log_to_driver=False, include_dashboard=False, _node_ip_address="127.0.0.1")
+    yield ray
+    ray.shutdown()
+
+
+@pytest.mark.xdist_group("ray")
+def test_a_grid_on_ray_gives_the_local_backends_numbers(tmp_path, uninterrupted, local_ray):
+    reference_out, local = uninterrupted
+    assert len(local) == 2
+    assert (reference_out / "report.md").read_text().startswith("# Comparison")
+    for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
+        assert (reference_out / "figures" / name).is_file()
+    # both trials at once: a trial of one MuJoCo thread needs one CPU
+    on_ray = compare.main([*grid(tmp_path, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
+    assert per_seed(on_ray) == per_seed(local)
+    assert per_seed(local)[0]["grid_mean_distance"] != per_seed(local)[1]["grid_mean_distance"]  # the seeds differ
+
+
+@pytest.mark.xdist_group("ray")
 def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, expected):
     out = tmp_path / "faulty"
     trial = out / "trials" / "nsga2-nominal-seed0"
@@ -71,21 +108,17 @@ def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, e
 
 
 @pytest.mark.xdist_group("ray")  # it kills Ray workers by name: no other Ray test beside it
-def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path, expected):
-    ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
+def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path, uninterrupted, expected, local_ray):
     out = tmp_path / "ray"
     finished = out / "trials" / "nsga2-nominal-seed1"
-    compare.main([*grid(out, seeds=("1",))])  # a finished trial, before the faulty run
+    shutil.copytree(uninterrupted[0] / "trials" / finished.name, finished)  # a finished trial, before the faulty run
     stamp = (finished / "metrics.json").stat().st_mtime_ns
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
     # a generous deadline: a local Ray can take minutes to start on a loaded 2-core machine
     watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, "ray::run_trial", killed, 1800))
     watcher.start()
-    try:
-        trials = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray"])
-    finally:
-        ray.shutdown()
+    trials = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray"])
     watcher.join()
     assert killed, "no Ray worker was killed"
     assert (finished / "metrics.json").stat().st_mtime_ns == stamp  # the finished trial was not run again

@@ -112,7 +112,9 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
 
     context = multiprocessing.get_context("forkserver")
     context.set_forkserver_preload(["torch", "torchrl", "mujoco", "mol_torchrl.run", "test_resume"])
-    args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--seed", "5"]
+    # the grid evaluated every 4th generation, not every one as in smoke: 5 times during the run, not 20
+    args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--eval-every", "4",
+            "--seed", "5"]
 
     class Attempt:
         """One forked run, with the subprocess-like calls the loop below makes."""
