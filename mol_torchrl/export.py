@@ -2,8 +2,9 @@
 with what a robot (or another simulator) needs to run it written beside it.
 
 The exported model is the actor's network alone, as a plain ``nn.Module``: ``(observation [B, 45],
-command [B, 3]) -> action [B, 12]``, the Gaussian's mean ``loc`` (the action the recipe evaluates
-with). The observation normalisation (:class:`~mol_torchrl.ppo.RunningNorm`'s running mean and
+command [B, 3]) -> action [B, 12]`` (the observation is the env's: 45 features, plus the height
+scan's points on a terrain that has one), the Gaussian's mean ``loc`` (the action the recipe
+evaluates with). The observation normalisation (:class:`~mol_torchrl.ppo.RunningNorm`'s running mean and
 variance, buffers of the network) is inside it, so it takes the raw features. What it leaves to the
 caller, the JSON spells out: the feature layout, ``ctrl = clip(stand + action_scale * a, ctrl_low,
 ctrl_high)`` with ``a = clip(action, -1, 1)`` (and the scenario's dead zone), the control period.
@@ -30,7 +31,7 @@ import mujoco
 import torch
 from torch import nn
 
-from mol_torchrl.envs import OBSERVATION_DIM, OBSERVATION_LAYOUT
+from mol_torchrl.envs import OBSERVATION_DIM
 from mol_torchrl.envs.model import DEFAULT_MODEL, add_feature_sensors
 from mol_torchrl.ppo import NormalizedMLP
 from mol_torchrl.task import velocity_command_of
@@ -47,31 +48,35 @@ FEATURE_UNITS = {  # what each observation feature is, for whoever builds it on 
     "joint_offset": "joint angles minus the standing pose (rad), joint_names order",
     "joint_vel": "joint velocities (rad/s), joint_names order",
     "last_action": "the previous step's action after clip to [-1, 1] and the dead zone (0 after a reset)",
+    "height_scan": "the base's height above the terrain (m) at a grid of points around it, turned with its yaw "
+                   "(mol_torchrl.envs.terrain.Terrain.scan)",
 }
 
 
 class DeterministicActor(nn.Module):
     """The actor's mean action: RunningNorm then the MLP, without the Gaussian's scale (both of
     :func:`~mol_torchrl.ppo.make_actor_critic`'s scale heads pass ``loc`` through unchanged), so that
-    the graph traces to plain tensor ops. Shares the actor's parameters and normaliser buffers."""
+    the graph traces to plain tensor ops. Shares the actor's parameters and normaliser buffers.
+    ``observation_dim``: the env's (``env.observation_dim``), the rest of the input is the command."""
 
-    def __init__(self, net: NormalizedMLP):
+    def __init__(self, net: NormalizedMLP, observation_dim: int = OBSERVATION_DIM):
         super().__init__()
         self.norm, self.mlp = net.norm, net.mlp
+        self.observation_dim = observation_dim
 
     @classmethod
-    def of(cls, actor) -> DeterministicActor:
+    def of(cls, actor, observation_dim: int = OBSERVATION_DIM) -> DeterministicActor:
         """The deterministic actor of a :func:`~mol_torchrl.ppo.make_actor_critic` actor (the network
         :func:`~mol_torchrl.ppo.collection_policy` calls)."""
-        return cls(actor.module[0].module)
+        return cls(actor.module[0].module, observation_dim)
 
     def forward(self, observation: torch.Tensor, command: torch.Tensor) -> torch.Tensor:
         return self.mlp(self.norm(observation, command))
 
 
 def _example(module: DeterministicActor, batch: int) -> tuple[torch.Tensor, torch.Tensor]:
-    command_dim = module.norm.mean.shape[0] - OBSERVATION_DIM
-    return torch.zeros(batch, OBSERVATION_DIM), torch.zeros(batch, command_dim)
+    command_dim = module.norm.mean.shape[0] - module.observation_dim
+    return torch.zeros(batch, module.observation_dim), torch.zeros(batch, command_dim)
 
 
 def export_onnx(module: DeterministicActor, path: str | Path, opset: int = OPSET) -> Path:
@@ -100,11 +105,14 @@ def model_xml(env, model_path: str | Path = DEFAULT_MODEL) -> str:
     :func:`~mol_torchrl.envs.load_quadruped` adds, and the compiled model's values (a scenario's
     confined joints) copied back. XML keeps 6-7 significant digits and the compiler rederives the
     constants of a confined joint's new armature: exact only for unconfined scenarios, where the
-    MJB beside it (:func:`write_export`) is exact for every scenario but tied to this MuJoCo version."""
+    MJB beside it (:func:`write_export`) is exact for every scenario but tied to this MuJoCo version.
+    On a terrain, its heightfield replaces the floor here too (its heights inline: megabytes)."""
     quadruped = env.base_env.quadruped
     spec = mujoco.MjSpec.from_file(str(model_path))
     spec.option.timestep = quadruped.mj.opt.timestep
     add_feature_sensors(spec, quadruped.base_body_id, quadruped.joint_names)
+    if quadruped.terrain is not None:
+        quadruped.terrain.attach(spec)
     spec.compile()
     spec.copy_back(quadruped.mj)
     return spec.to_xml()
@@ -119,12 +127,12 @@ def metadata(env) -> dict:
     base, space = env.base_env, velocity_command_of(env).space
     quadruped, cfg = base.quadruped, base.config
     layout, start = [], 0
-    for name, size in OBSERVATION_LAYOUT:
+    for name, size in base.observation_layout:
         layout.append({"name": name, "start": start, "size": size, "what": FEATURE_UNITS[name]})
         start += size
     actuators = [mujoco.mj_id2name(quadruped.mj, mujoco.mjtObj.mjOBJ_ACTUATOR, int(i)) for i in quadruped.act_idx]
     return {
-        "inputs": {"observation": [None, OBSERVATION_DIM], "command": [None, space.dim]},
+        "inputs": {"observation": [None, start], "command": [None, space.dim]},
         "output": {OUTPUT: [None, len(actuators)]},
         "normalisation": "inside the model: feed the raw features",
         "observation_layout": layout,
@@ -152,7 +160,8 @@ def write_export(actor, env, out: str | Path, formats=("onnx", "torchscript"), *
     ``extra``), ``model.xml`` (:func:`model_xml`) and ``model.mjb`` (the compiled model, exact)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    module = copy.deepcopy(DeterministicActor.of(actor)).eval()  # a copy: eval mode leaves the actor as it was
+    # a copy: eval mode leaves the actor as it was
+    module = copy.deepcopy(DeterministicActor.of(actor, env.base_env.observation_dim)).eval()
     writers = {"onnx": export_onnx, "torchscript": export_torchscript}
     files = {fmt: writers[fmt](module, out / FORMATS[fmt]).name for fmt in formats}
     (out / "model.xml").write_text(model_xml(env))

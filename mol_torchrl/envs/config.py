@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from mol_torchrl.envs.terrain import TerrainConfig
+
 
 def substeps_for(control_period: float, timestep: float) -> int:
     """Physics steps per control step; the period must be a positive multiple of the timestep."""
@@ -26,6 +28,7 @@ def substeps_for(control_period: float, timestep: float) -> int:
 # Robustness.observation_noise multiplies them
 OBSERVATION_NOISE_SCALES = {"lin_vel": 0.1, "ang_vel": 0.2, "projected_gravity": 0.05, "joint_offset": 0.01,
                             "joint_vel": 1.5, "last_action": 0.0}
+HEIGHT_SCAN_NOISE_SCALE = 0.1  # m, on each point of TerrainConfig's height scan (legged_gym's height_measurements)
 
 
 def _range(name: str, value) -> tuple[float, float] | None:
@@ -95,6 +98,8 @@ class QuadrupedConfig:
         fall_height: a base below this height (m) ends the episode; a base contact always does
             (None: the robot's).
         robustness: the sim-to-real options (:class:`Robustness`; off by default).
+        terrain: a :class:`~mol_torchrl.envs.terrain.TerrainConfig`: a generated heightfield of
+            tiles in place of the flat floor (cpu backend); None (default): flat ground.
     """
 
     control_period: float = 0.02
@@ -105,9 +110,12 @@ class QuadrupedConfig:
     fall_tilt_degrees: float = 60.0
     fall_height: float | None = None  # None: the robot's
     robustness: Robustness = Robustness()
+    terrain: TerrainConfig | None = None
 
     def __post_init__(self):
         self.substeps  # noqa: B018 (validates the period against the timestep)
+        if self.terrain is not None and not isinstance(self.terrain, TerrainConfig):
+            raise ValueError(f"terrain={self.terrain!r}: expected None (flat ground) or a TerrainConfig.")
         if not isinstance(self.episode_steps, int) or self.episode_steps <= 0:
             raise ValueError(f"episode_steps={self.episode_steps} must be a positive integer.")
         if not 0 < self.fall_tilt_degrees <= 180:

@@ -15,6 +15,11 @@ own keys from the fresh output, and ``where``s the rest exactly as ``_update_dur
 (TorchRL's ``pad=0`` for keys the reset does not write, its plain update when every env resets).
 ``tests/test_fast_reset.py`` checks every collected key against TorchRL's path, ``torch.equal``.
 
+On a terrain (``QuadrupedConfig.terrain``) the fast path needs nothing more: the tiles a task asks
+for reach the base env's ``_reset`` through the transforms' ``_reset_env_preprocess`` on both
+paths, and the env's ``terrain`` output of the envs not reset is the tile they are still on
+(``tests/test_terrain.py`` compares the two paths there too).
+
 It falls back to TorchRL's path for anything it does not know: a transform that does not declare
 ``fast_path_safe`` (TorchRL's ``RewardSum``, ``StepCounter``, ...), a base env whose
 ``fast_reset_supported`` is false (the warp backend, observation noise), nested or missing keys.

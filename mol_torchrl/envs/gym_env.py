@@ -5,8 +5,8 @@ is the TorchRL env's own objects: the command space and command sources of
 :mod:`mol_torchrl.task`, and its tracking reward (``TrackingRewardConfig``: kind, fall penalty),
 so that the gymnasium env and ``TransformedEnv(QuadrupedEnv(1), VelocityCommand(...))`` give the
 same observations, rewards and terminations for the same actions (``tests/test_gym.py``). The
-observation is the 45 proprioceptive features followed by the episode's command; ``info`` holds
-every reward term.
+observation is the 45 proprioceptive features (and the height scan, on a terrain that asks for
+it) followed by the episode's command; ``info`` holds every reward term.
 
 Examples:
     >>> import gymnasium
@@ -29,9 +29,10 @@ import numpy as np
 
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.physics import COLUMNS, QuadrupedSim
-from mol_torchrl.envs.quadruped import OBSERVATION_DIM
+from mol_torchrl.envs.quadruped import OBSERVATION_DIM, observation_layout
 from mol_torchrl.envs.robots import Robot, load_robot, resolve
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
+from mol_torchrl.envs.terrain import generate_terrain
 from mol_torchrl.registration import ENV_ID  # noqa: F401  (registered when mol_torchrl is imported)
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.task.commands import CommandSource, UniformCommands
@@ -46,7 +47,10 @@ class QuadrupedGymEnv(gymnasium.Env):
 
     Keyword Args:
         robot, config: as for :class:`~mol_torchrl.envs.QuadrupedEnv` (the same signature; the
-            config's robustness options are the batched env's only).
+            config's robustness options are the batched env's only). On a terrain
+            (``config.terrain``), made at construction from ``TerrainConfig.seed`` (else seed 0: the
+            env has no seed before its first reset), ``reset(options={"terrain": (type, d)})``
+            asks for a tile, else one is drawn; ``info["terrain"]`` is the tile.
         source: the commands of the episodes (default: uniform over ``space``, seeded by
             ``reset(seed=...)`` like the reset noise); ``reset(options={"command": c})`` sets one.
         space: the command space (default +-1 per dimension).
@@ -71,7 +75,10 @@ class QuadrupedGymEnv(gymnasium.Env):
     ):
         self.scenario = get_scenario(scenario)
         self.robot, self.config = resolve(robot, config, "QuadrupedGymEnv", legacy)
-        self.model = load_robot(self.robot, self.scenario, self.config)
+        terrain = self.config.terrain
+        self.terrain = None if terrain is None else generate_terrain(terrain, 0)
+        self.model = load_robot(self.robot, self.scenario, self.config, terrain=self.terrain)
+        self.observation_dim = sum(size for _, size in observation_layout(terrain))
         r = self.robot
         self.sim = QuadrupedSim(self.model, 1, self.scenario, self.config, nthread=1)
         self.space = space or CommandSpace()
@@ -80,7 +87,8 @@ class QuadrupedGymEnv(gymnasium.Env):
             command_scale=tuple(self.space.half_range.tolist()),
             nominal_height=r.nominal_height or self.model.nominal_height)
         self.metadata = {**self.metadata, "render_fps": round(1 / self.config.control_period)}
-        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (OBSERVATION_DIM + self.space.dim,), np.float32)
+        self.observation_space = gymnasium.spaces.Box(-np.inf, np.inf, (self.observation_dim + self.space.dim,),
+                                                      np.float32)
         self.action_space = gymnasium.spaces.Box(-1.0, 1.0, (12,), np.float32)
         self.render_mode = render_mode
         self._renderer = None
@@ -88,7 +96,10 @@ class QuadrupedGymEnv(gymnasium.Env):
         self.command = np.zeros(self.space.dim, dtype=np.float32)
 
     def _obs(self, block: np.ndarray) -> np.ndarray:
-        return np.concatenate((block[0, :OBSERVATION_DIM], self.command)).astype(np.float32)
+        scan = self.sim.height_scan()
+        parts = (block[0, :OBSERVATION_DIM], self.command) if scan is None else (block[0, :OBSERVATION_DIM], scan[0],
+                                                                                 self.command)
+        return np.concatenate(parts).astype(np.float32)
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -96,13 +107,19 @@ class QuadrupedGymEnv(gymnasium.Env):
             self.sim.set_seed(seed)
             if self.source is None:
                 self._commands = UniformCommands(self.space, seed=seed)
-        self.sim.reset()
+        tiles = None
+        if self.terrain is not None and options is not None and "terrain" in options:
+            tiles = np.asarray(options["terrain"], dtype=np.float64).reshape(1, 2)
+        self.sim.reset(None, tiles)
         if options is not None and "command" in options:
             command = self.space.validate(np.asarray(options["command"], dtype=np.float32).reshape(1, -1))
         else:
             command = self.space.validate(self._commands(1))
         self.command = np.asarray(command, dtype=np.float32).reshape(-1)
-        return self._obs(self.sim.features_block()), {"command": self.command.copy()}
+        info = {"command": self.command.copy()}
+        if self.terrain is not None:
+            info["terrain"] = self.sim.tiles[0].copy()
+        return self._obs(self.sim.features_block()), info
 
     def step(self, action):
         action = np.asarray(action, dtype=np.float32).reshape(1, 12)

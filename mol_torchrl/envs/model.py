@@ -23,6 +23,7 @@ import mujoco
 import numpy as np
 
 from mol_torchrl.envs.scenarios import Scenario
+from mol_torchrl.envs.terrain import Terrain
 
 ASSETS = Path(__file__).parent / "assets"
 DEFAULT_MODEL = ASSETS / "quadruped.xml"
@@ -59,6 +60,7 @@ class QuadrupedModel:
     keyframe: int
     base_touch_adr: int | None  # sensordata address of a base touch sensor, if any
     feature_adr: int  # sensordata address of the first of FEATURE_SENSORS
+    terrain: Terrain | None = None  # the heightfield in place of the flat floor, if any
 
     @property
     def nominal_height(self) -> float:
@@ -114,6 +116,7 @@ def load_quadruped(
     foot_geoms: Sequence[str] | None = None,
     keyframe: str | int = "stand",
     servo_gains: tuple[float, float] | None = None,
+    terrain: Terrain | None = None,
 ) -> QuadrupedModel:
     """Compile the MJCF at ``model_path`` (default: ours) and resolve its joints for the env.
 
@@ -122,7 +125,8 @@ def load_quadruped(
     The env's actions are position targets, so the 12 actuators must be position servos; a model
     with torque motors (Menagerie's Go2) is refused, naming them, unless ``servo_gains`` = (kp
     in N m/rad, kv in N m s/rad) turns them into servos whose targets span the joint's range and
-    whose force is clipped to the motor's torque range.
+    whose force is clipped to the motor's torque range. ``terrain`` (a generated
+    :class:`~mol_torchrl.envs.terrain.Terrain`) replaces the model's flat floor by its heightfield.
     """
     path = Path(model_path) if model_path is not None else DEFAULT_MODEL
     if not path.is_file():
@@ -154,6 +158,8 @@ def load_quadruped(
                          "pass servo_gains=(kp, kv) to turn torque motors into servos.")
     sensors_before = mj.nsensordata
     add_feature_sensors(spec, int(mj.jnt_bodyid[0]), joint_names)
+    if terrain is not None:
+        terrain.attach(spec)
     mj = spec.compile()
     joints = _ids(mj, mujoco.mjtObj.mjOBJ_JOINT, joint_names, "joint")
     feet = _ids(mj, mujoco.mjtObj.mjOBJ_GEOM, tuple(foot_geoms or FOOT_GEOMS), "foot geom")
@@ -206,6 +212,7 @@ def load_quadruped(
         keyframe=int(key),
         base_touch_adr=int(mj.sensor_adr[touch]) if touch >= 0 else None,
         feature_adr=int(sensors_before),
+        terrain=terrain,
     )
 
 

@@ -130,9 +130,10 @@ def resolve(robot: str | Path | Robot, config: QuadrupedConfig | None, owner: st
         fall_height=robot.fall_height if config.fall_height is None else config.fall_height)
 
 
-def load_robot(robot: Robot, scenario, config: QuadrupedConfig):
+def load_robot(robot: Robot, scenario, config: QuadrupedConfig, terrain=None):
     """The :class:`~mol_torchrl.envs.model.QuadrupedModel` of ``robot`` in ``scenario`` at the
-    config's timestep (what both envs simulate)."""
+    config's timestep (what both envs simulate), on ``terrain`` (a generated
+    :class:`~mol_torchrl.envs.terrain.Terrain`) if given, else on the model's flat floor."""
     return load_quadruped(robot.model_path, scenario=scenario, timestep=config.timestep, joint_names=robot.joint_names,
                           actuator_names=robot.actuator_names, foot_geoms=robot.foot_geoms, keyframe=robot.keyframe,
-                          servo_gains=robot.servo_gains)
+                          servo_gains=robot.servo_gains, terrain=terrain)

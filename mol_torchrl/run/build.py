@@ -18,7 +18,7 @@ from torchrl.record.loggers import Logger, get_logger
 from mol_torchrl.collectors import CurriculumCollector
 from mol_torchrl.curriculum import CURRICULA, Curriculum, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
-from mol_torchrl.envs import OBSERVATION_DIM, FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
+from mol_torchrl.envs import FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
 from mol_torchrl.metrics import command_grid
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
 from mol_torchrl.run.config import Config
@@ -139,8 +139,8 @@ def build(cfg: Config) -> Run:
     streaming = cfg.io.rerun != "off"
     env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else (), robust=True)
     stream = RerunStream(cfg.io.rerun, space=space, model=env.base_env.quadruped.mj)
-    actor, critic, norm = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=ppo.std, init_std=ppo.init_std,
-                                            device=env_cfg.device)
+    actor, critic, norm = make_actor_critic(env.action_spec, env.base_env.observation_dim, std=ppo.std,
+                                            init_std=ppo.init_std, device=env_cfg.device)
     policy = collection_policy(actor)
     advantage = make_advantage(ppo.advantage, critic, gamma=ppo.gamma, lmbda=ppo.lmbda, n=ppo.nstep)
     loss_module = make_loss(actor, critic, clip=ppo.clip, entropy_coeff=ppo.entropy_coeff, critic_loss=ppo.critic_loss)

@@ -19,7 +19,6 @@ import torch
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 
 from mol_torchrl.cli import Refusal
-from mol_torchrl.envs import OBSERVATION_DIM
 from mol_torchrl.ppo import make_actor_critic
 from mol_torchrl.provenance import provenance
 from mol_torchrl.run.config import RECORDS, Config
@@ -146,6 +145,7 @@ class RunDir:
     @staticmethod
     def load_actor(cfg: Config, env, checkpoint: Path) -> torch.nn.Module:
         """The trained actor of ``checkpoint`` for ``env`` (the run's network, its weights loaded)."""
-        actor, _, _ = make_actor_critic(env.action_spec, OBSERVATION_DIM, std=cfg.ppo.std, init_std=cfg.ppo.init_std)
+        actor, _, _ = make_actor_critic(env.action_spec, env.base_env.observation_dim, std=cfg.ppo.std,
+                                        init_std=cfg.ppo.init_std)
         Checkpoint(policy=actor).load(checkpoint, components=["policy"])
         return actor

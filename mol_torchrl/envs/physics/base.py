@@ -3,7 +3,8 @@
 :class:`Simulator` holds what the backends share, written once over numpy arrays and torch
 tensors alike: actions to position targets (clip, the scenario's dead zone, the target limits),
 the step counter, unstable simulations counted and reset, the fall rule. A backend supplies the
-physics (``_advance``), resets (``_reset_states``), the feature block and the base contact.
+physics (``_advance``), resets (``_reset_states``), the feature block and the base contact, and,
+if it supports terrain (``model.terrain``), the placement on tiles and the height scan.
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ FEATURES = (
     ("joint_vel", 12),  # joint velocities (rad/s)
     ("last_action", 12),  # the action applied during the last control step, in [-1, 1]
     ("velocity", 3),  # (vx, vy, yaw rate): what a velocity command asks for
-    ("base_height", 1),  # base height above the world origin (m)
+    ("base_height", 1),  # base height above the ground (m): world z on flat ground, above the terrain under it
     ("up", 3),  # the base's up axis in the world frame
     ("joint_pos", 12),  # absolute joint angles (rad)
 )
@@ -57,6 +58,9 @@ class Simulator(abc.ABC):
     # a backend that implements ``config.robustness`` (pushes, friction and mass at reset,
     # observation noise) says so; any other refuses a config that asks for them
     supports_robustness = False
+    # likewise for a terrain (model.terrain): placement on its tiles at reset, heights above it
+    supports_terrain = False
+    tiles = None  # with a terrain: [N, 2] (type index, difficulty) of each simulation's tile since its last reset
 
     def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig):
         if config.action_scale is None or config.fall_height is None:
@@ -66,6 +70,9 @@ class Simulator(abc.ABC):
         if config.robustness.enabled and not self.supports_robustness:
             raise ValueError(f"robustness={config.robustness}: {type(self).__name__} has no robustness options "
                              "yet; use backend='cpu'.")
+        if model.terrain is not None and not self.supports_terrain:
+            raise ValueError(f"terrain={model.terrain.config}: {type(self).__name__} has no terrain yet; use "
+                             "backend='cpu' (or QuadrupedConfig(terrain=None), flat ground).")
         self.model, self.num_envs, self.scenario, self.config = model, num_envs, scenario, config
         self.substeps = config.substeps
         self._min_up_z = math.cos(math.radians(config.fall_tilt_degrees))
@@ -94,8 +101,9 @@ class Simulator(abc.ABC):
         simulations that went unstable (not yet reset)."""
 
     @abc.abstractmethod
-    def _reset_states(self, mask) -> None:
-        """Standing keyframe plus reset noise where ``mask`` is true, then the sensors of the new state."""
+    def _reset_states(self, mask, tiles=None) -> None:
+        """Standing keyframe plus reset noise where ``mask`` is true (with a terrain: placed on the
+        ``tiles`` requested, see :meth:`reset`), then the sensors of the new state."""
 
     @abc.abstractmethod
     def features_block(self):
@@ -138,7 +146,7 @@ class Simulator(abc.ABC):
         count = int(unstable.sum())
         if count:
             self.unstable_total += count
-            self.reset(unstable)
+            self.reset(unstable, self.tiles)  # on a terrain: back on the tile it was on
         return unstable
 
     def observation_noise(self):
@@ -146,13 +154,20 @@ class Simulator(abc.ABC):
         or None when off (always, on a backend without ``supports_robustness``)."""
         return None
 
-    def reset(self, mask=None) -> None:
+    def height_scan(self):
+        """[N, scan points] the base's height above the terrain around it (``TerrainConfig.height_scan``),
+        or None when off."""
+        return None
+
+    def reset(self, mask=None, tiles=None) -> None:
         """Reset the simulations where ``mask`` is true (all when None) to the standing keyframe,
-        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity."""
+        with uniform noise of half-width ``reset_noise`` on joint angles and on every velocity. With
+        a terrain, each goes onto a tile: ``tiles`` [N, 2] (type index, difficulty) asks for the
+        nearest tile (rows outside ``mask`` unread); None: a tile drawn uniformly."""
         mask = self._convert(mask).reshape(self.num_envs) if mask is not None else None
         if mask is not None and not bool(mask.any()):
             return
-        self._reset_states(mask)
+        self._reset_states(mask, tiles)
         where = slice(None) if mask is None else mask
         self.last_action[where] = 0.0
         self.steps[where] = 0

@@ -8,6 +8,10 @@ from those stages; measured equal in speed and bit-identical in trajectory to a 
 Python loop runs per env or per substep; a step's features are one gather from the live
 ``sensordata`` view plus three numpy ops (numpy: on [N, 3] arrays its ops cost a few microseconds,
 several times less than torch's dispatch).
+
+On a terrain (``model.terrain``) it places each reset simulation on a tile, measures the base's
+height above the terrain under it (bilinear on the heightfield's data, in numpy: no ray casts) and,
+if asked, the height scan around the base, the same way, for all simulations and points at once.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import numpy as np
 import torch
 from mujoco.batch import Batch, SimulationError
 
-from mol_torchrl.envs.config import OBSERVATION_NOISE_SCALES, QuadrupedConfig
+from mol_torchrl.envs.config import HEIGHT_SCAN_NOISE_SCALE, OBSERVATION_NOISE_SCALES, QuadrupedConfig
 from mol_torchrl.envs.model import FEATURE_SENSORS, QuadrupedModel
 from mol_torchrl.envs.physics.base import COLUMNS, FEATURES, Simulator
 from mol_torchrl.envs.scenarios import Scenario
@@ -67,6 +71,7 @@ class QuadrupedSim(Simulator):
     """
 
     supports_robustness = True
+    supports_terrain = True
 
     def __init__(self, model: QuadrupedModel, num_envs: int, scenario: Scenario, config: QuadrupedConfig,
                  *, nthread: int = 0, seed: int | None = None):
@@ -93,10 +98,29 @@ class QuadrupedSim(Simulator):
             if robust.added_mass[0] <= -self._nominal_mass:
                 raise ValueError(f"added_mass={robust.added_mass}: the base weighs {self._nominal_mass:.2f} kg; "
                                  "expected a low bound above minus that.")
-        scales = np.zeros(COLUMNS["last_action"].stop, dtype=np.float32)
+        self.terrain = model.terrain
+        scan = 0 if self.terrain is None else self.terrain.config.scan_points
+        scales = np.zeros(COLUMNS["last_action"].stop + scan, dtype=np.float32)
         for name, scale in OBSERVATION_NOISE_SCALES.items():
             scales[COLUMNS[name]] = scale * robust.observation_noise
+        scales[COLUMNS["last_action"].stop:] = HEIGHT_SCAN_NOISE_SCALE * robust.observation_noise
         self._noise_scales = scales
+        if self.terrain is not None:
+            self._setup_terrain()
+
+    def _setup_terrain(self) -> None:
+        """The tiles' state and the standing pose's footprint: the feet's (x, y) about the base and
+        the base's height above the floor, from the keyframe."""
+        m = self.model
+        self.tiles = np.zeros((self.num_envs, 2), dtype=np.float32)
+        self._base_pos = m.feature_adr + np.arange(SENSOR["base_pos"].start, SENSOR["base_pos"].stop)
+        data = mujoco.MjData(m.mj)
+        mujoco.mj_resetDataKeyframe(m.mj, data, m.keyframe)
+        mujoco.mj_kinematics(m.mj, data)
+        base = data.xpos[m.base_body_id]
+        # the footprint: the base and the feet, in the world frame's axes (a reset keeps the keyframe's heading)
+        self._footprint = np.concatenate(([[0.0, 0.0]], data.geom_xpos[m.foot_geom_ids, :2] - base[:2]))
+        self._stand_height = float(m.stand_qpos[2])  # above the model's floor at z = 0
 
     def step(self, action) -> np.ndarray:
         unstable = super().step(action)
@@ -150,7 +174,7 @@ class QuadrupedSim(Simulator):
             unstable[failed] = True
         return unstable
 
-    def _reset_states(self, mask: np.ndarray | None) -> None:
+    def _reset_states(self, mask: np.ndarray | None, tiles=None) -> None:
         ids = np.arange(self.num_envs) if mask is None else np.flatnonzero(mask)
         m, noise = self.model, self.config.reset_noise
         self.batch.reset(ids=ids, keyframe=m.keyframe, stage=mujoco.mjtStage.mjSTAGE_NONE)
@@ -159,9 +183,33 @@ class QuadrupedSim(Simulator):
             joints = self.qpos[joint_cells] + self.rng.uniform(-noise, noise, (ids.size, 12))
             self.qpos[joint_cells] = np.clip(joints, m.joint_low, m.joint_high)  # stay in range
             self.qvel[ids] = self.rng.uniform(-noise, noise, (ids.size, self.qvel.shape[1]))
+        if self.terrain is not None:
+            self._place(ids, tiles)
         if self.config.robustness.friction is not None or self.config.robustness.added_mass is not None:
             self._randomize(ids)
         self.forward(ids)  # sensors of the new state
+
+    def _place(self, ids: np.ndarray, tiles) -> None:
+        """Put the simulations ``ids`` on their tiles: the requested ones (``tiles`` [N, 2], see
+        :meth:`reset`), else tiles drawn uniformly; each at a uniform point of its tile's spawn square,
+        its base at the standing height above the highest ground under its base and feet."""
+        terrain = self.terrain
+        if tiles is None:
+            col, row = terrain.sample_tiles(self.rng, ids.size)
+        else:
+            tiles = self._convert(tiles)
+            if tiles.shape != (self.num_envs, 2):
+                raise ValueError(f"terrain has shape {tuple(tiles.shape)}; expected ({self.num_envs}, 2), (type "
+                                 "index, difficulty) per simulation.")
+            col, row = terrain.tiles_of(tiles[ids])
+        cx, cy = terrain.tile_center(col, row)
+        spread = terrain.config.spawn_half_width
+        offset = self.rng.uniform(-spread, spread, (ids.size, 2))
+        x = self.model.stand_qpos[0] + cx + offset[:, 0]
+        y = self.model.stand_qpos[1] + cy + offset[:, 1]
+        ground = terrain.height_at(x[:, None] + self._footprint[:, 0], y[:, None] + self._footprint[:, 1]).max(1)
+        self.qpos[ids, 0], self.qpos[ids, 1], self.qpos[ids, 2] = x, y, ground + self._stand_height
+        self.tiles[ids] = terrain.tile_values(col, row)
 
     def forward(self, ids: np.ndarray | None = None) -> None:
         """Recompute the derived quantities (sensors included) of the current qpos and qvel, for
@@ -173,7 +221,18 @@ class QuadrupedSim(Simulator):
         f = self.sensordata[:, self._gather]
         f *= self._sign
         f -= self._offset
-        return np.concatenate((f[:, : self._split], self.last_action, f[:, self._split :]), axis=1, dtype=np.float32)
+        block = np.concatenate((f[:, : self._split], self.last_action, f[:, self._split :]), axis=1, dtype=np.float32)
+        if self.terrain is not None:  # the base's height above the terrain under it, not above z = 0
+            pos = self.sensordata[:, self._base_pos]
+            block[:, COLUMNS["base_height"].start] = pos[:, 2] - self.terrain.height_at(pos[:, 0], pos[:, 1])
+        return block
+
+    def height_scan(self) -> np.ndarray | None:
+        if self.terrain is None or not self.terrain.config.height_scan:
+            return None
+        w, x, y, z = self.qpos[:, 3], self.qpos[:, 4], self.qpos[:, 5], self.qpos[:, 6]
+        yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return self.terrain.scan(self.sensordata[:, self._base_pos], yaw)
 
     def base_contact(self) -> np.ndarray:
         if self.model.base_touch_adr is None:

@@ -146,7 +146,7 @@ class WarpQuadrupedSim(Simulator):
         state = torch.cat((self.qpos, self.qvel, self.qacc), dim=1)
         return ~torch.isfinite(state).all(1) | (state.abs() > _MAX_VALUE).any(1)
 
-    def _reset_states(self, mask: torch.Tensor | None) -> None:
+    def _reset_states(self, mask: torch.Tensor | None, tiles=None) -> None:  # no terrain here: tiles is None
         n, noise = self.num_envs, self.config.reset_noise
         mask = torch.ones(n, dtype=torch.bool, device=self.device) if mask is None else mask.bool()
         self._keys.copy_(torch.where(mask, self.model.keyframe, -1))  # worlds with key -1 are left alone
