@@ -211,7 +211,8 @@ def test_collection_constants_follow_norm_updates_optimizer_steps_and_loaded_wei
 
 
 def random_rollout(n=4, steps=7, seed=1):
-    """A collected batch's keys, random: 28 samples, so 3 minibatches have two sizes (10 and 8)."""
+    """A collected batch's keys, random: 28 samples by default, so 3 minibatches have two sizes
+    (10 and 8)."""
     g = torch.Generator().manual_seed(seed)
     flags = {key: torch.zeros(n, steps, 1, dtype=torch.bool) for key in ("done", "terminated", "truncated")}
     return TensorDict(
@@ -254,10 +255,10 @@ def test_update_steps_on_the_chunks_of_one_permutation_per_epoch():
         assert torch.equal(a, b)
 
 
-def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
-    """The first call compiles both minibatch sizes (10 and 8); the next two run those graphs
-    with Dynamo's guards skipped and compile nothing more, and the losses and parameters follow
-    the eager update's."""
+def compiled_against_eager(batch, calls):
+    """``calls`` updates of a compiled PPOUpdate and an eager one on copies of ``batch``, the
+    losses compared each call; (whether each minibatch step skipped Dynamo's guards, the graphs
+    compiled by the first call, the graphs compiled at the end, the two loss modules)."""
     from torch._dynamo.eval_frame import _is_skip_guard_eval_unsafe_stance
     from torch._dynamo.utils import counters
 
@@ -269,8 +270,7 @@ def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
         return compiled_step(minibatch)
 
     update.grad_step = recording_step
-    batch = random_rollout()
-    for call in range(3):
+    for call in range(calls):
         torch.manual_seed(call)
         losses = update(batch.clone())
         torch.manual_seed(call)
@@ -279,8 +279,33 @@ def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
             graphs = counters["stats"]["unique_graphs"]
         for name in losses:
             assert losses[name] == pytest.approx(eager_losses[name], rel=1e-4, abs=1e-6), (call, name)
-    assert skipped == [False] * 6 + [True] * 12  # 2 epochs x 3 minibatches a call
-    assert counters["stats"]["unique_graphs"] == graphs
+    return skipped, graphs, counters["stats"]["unique_graphs"], loss, eager_loss
+
+
+def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
+    """With the recipe's compiler (inductor): the first call compiles the minibatch step (24
+    samples, 3 minibatches of 8); the second runs that graph with Dynamo's guards skipped and
+    compiles nothing more, and the losses and parameters follow the eager update's."""
+    skipped, graphs, graphs_after, loss, eager_loss = compiled_against_eager(random_rollout(steps=6), calls=2)
+    assert skipped == [False] * 6 + [True] * 6  # 2 epochs x 3 minibatches a call
+    assert graphs_after == graphs
+    for a, b in zip(loss.parameters(), eager_loss.parameters()):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+def test_two_minibatch_sizes_compile_in_the_first_call_then_run_guard_free(monkeypatch):
+    """The recipe's batches split into minibatches of two sizes (10 and 8 here): the first call
+    compiles both, the next two skip the guards and compile nothing more. Dynamo's behaviour, so
+    checked with its ``aot_eager`` backend (inductor compiles C++ kernels for each graph: the test
+    above pays that once)."""
+    import functools
+
+    import mol_torchrl.ppo
+
+    monkeypatch.setattr(mol_torchrl.ppo.torch, "compile", functools.partial(torch.compile, backend="aot_eager"))
+    skipped, graphs, graphs_after, loss, eager_loss = compiled_against_eager(random_rollout(), calls=3)
+    assert skipped == [False] * 6 + [True] * 12
+    assert graphs_after == graphs
     for a, b in zip(loss.parameters(), eager_loss.parameters()):
         torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
 
