@@ -69,6 +69,8 @@ def _refusal(event) -> typing.NoReturn:
     if isinstance(event, errors.InvalidChoice):
         raise Refusal(f"{_flag_of(event)} {event.value!r}: expected one of {', '.join(event.choices)}.")
     if isinstance(event, errors.BadValue):
+        if event.reason == "too_few_values":  # the flag without its value (each of ours takes one)
+            raise Refusal(f"{_flag_of(event)}: expected a value after it (see --help).")
         raise Refusal(f"{_flag_of(event)} {event.offending_value!r}: {event.reason}")
     if isinstance(event, errors.UnrecognizedArgs):
         raise Refusal(f"unrecognized arguments: {' '.join(event.tokens)} (see --help).")

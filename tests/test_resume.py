@@ -192,6 +192,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
         (["--gamma", "1.5"], "--gamma 1.5: expected a discount in (0, 1]"),
         (["--lr", "nan"], "--lr nan: expected a finite number > 0"),
         (["--lr", "abc"], "--lr 'abc': expected a number"),
+        (["--lr"], "--lr: expected a value after it"),
         (["--control-period", "0.003"], "--control-period 0.003: must be a positive multiple of timestep=0.005"),
         (["--lmbda", "0"], "--lmbda 0.0: expected a GAE lambda in (0, 1]"),
         (["--init-std", "-1"], "--init-std -1.0: expected a finite number > 0"),
