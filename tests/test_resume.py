@@ -5,6 +5,7 @@ loses nothing, and every refusal is one line on stderr with exit code 2."""
 import json
 import os
 import random
+import shutil
 import signal
 import subprocess
 import time
@@ -56,9 +57,22 @@ def test_resume_takes_the_runs_own_config_and_refuses_changes(tmp_path, capsys):
     assert json.loads((run / "config.json").read_text())["num_envs"] == 8
 
 
-def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path):
-    longer = smoke(tmp_path / "longer", "--total-simulations", "64")
-    smoke(tmp_path / "extended")
+@pytest.fixture(scope="module")
+def longer(tmp_path_factory) -> dict:
+    """The smoke run at 64 simulations, uninterrupted: what a 48-simulation run resumed to 64 must equal."""
+    return smoke(tmp_path_factory.mktemp("longer") / "run", "--total-simulations", "64")
+
+
+@pytest.fixture(scope="module")
+def finished(tmp_path_factory) -> Path:
+    """A finished smoke run (48 simulations), which the tests below copy before resuming it."""
+    out = tmp_path_factory.mktemp("finished") / "run"
+    smoke(out)
+    return out
+
+
+def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path, longer, finished):
+    shutil.copytree(finished, tmp_path / "extended")
     extended = ppo_mol.main(["--out", str(tmp_path / "extended"), "--resume", "--total-simulations", "64"])
     for key in SAME:
         assert extended[key] == longer[key], key
@@ -74,10 +88,9 @@ def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
     assert "holds no checkpoint" in refused(capsys, ["--out", str(tmp_path / "empty"), "--resume"])
 
 
-def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path):
-    reference = smoke(tmp_path / "reference", "--total-simulations", "64")
+def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path, longer, finished):
     run = tmp_path / "run"
-    smoke(run)
+    shutil.copytree(finished, run)
     rotation = CheckpointRotation(run / "checkpoints", keep_last=2)
     latest, previous = rotation.checkpoints()[-1], rotation.checkpoints()[-2]
     policy = next(p for p in latest.rglob("*") if p.is_file() and "policy" in str(p.relative_to(latest)))
@@ -85,7 +98,7 @@ def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path):
     with pytest.warns(UserWarning, match=f"checkpoint {latest.name} does not load .*trying {previous.name}"):
         resumed = ppo_mol.main(["--out", str(run), "--resume", "--total-simulations", "64"])
     for key in SAME:
-        assert resumed[key] == reference[key], key
+        assert resumed[key] == longer[key], key
 
 
 def _train_in_child(argv: list[str], log: str) -> None:
