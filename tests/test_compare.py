@@ -1,5 +1,5 @@
-"""recipes/compare.py: a rerun skips finished trials; the aggregation (t-tests, report, figures)
-on known values. Its Ray backend is tested in tests/test_compare_faults.py."""
+"""recipes/compare.py's aggregation (t-tests, report, figures) on known values. Its trials (a
+rerun, the Ray backend, faults) are tested in tests/test_compare_faults.py."""
 
 import json
 from pathlib import Path
@@ -15,28 +15,11 @@ from mol_torchrl.run import upgrade
 ROOT = Path(__file__).resolve().parents[1]
 compare = load("recipes/compare.py")
 
-SHORT = ["--trial-preset", "smoke", "--trial-args", "--episode-steps 10"]  # what the plumbing needs
 
 
 def per_seed(trials):
     return {(t["method"], t["seed"]): (t["metrics"]["grid_mean_distance"], t["metrics"]["mean_reward_curve"])
             for t in trials}
-
-
-def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path):
-    args = ["--methods", "random", "--scenarios", "nominal", "--seeds", "0", "1", *SHORT, "--out", str(tmp_path)]
-    first = compare.main(args)
-    finished = tmp_path / "trials" / "random-nominal-seed0" / "metrics.json"
-    stamp = finished.stat().st_mtime_ns
-    crashed = tmp_path / "trials" / "random-nominal-seed1" / "metrics.json"
-    crashed.unlink()  # as if the trial had died before finishing
-    partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
-    assert per_seed(partial) == {k: v for k, v in per_seed(first).items() if k[1] == 0} and not crashed.exists()
-    assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
-    second = compare.main(args)
-    assert finished.stat().st_mtime_ns == stamp  # skipped
-    assert crashed.exists()  # run again (resumed from its checkpoint)
-    assert per_seed(second) == per_seed(first)
 
 
 def fake(method, scenario, seed, distance):

@@ -1,8 +1,9 @@
-"""recipes/compare.py on a real local Ray and under faults: a two-trial grid gives the same
-numbers on Ray as on the local backend; a trial process killed mid-run is resumed from its
-checkpoint and ends with the metrics of an uninterrupted run, on the local backend and on Ray; a
-Ray worker killed mid-trial loses no finished trial (Ray retries the task, which skips finished
-trials and resumes the killed one; the trial's process dies with its worker rather than living on).
+"""recipes/compare.py's trials, on a real local Ray and under faults: a rerun skips finished
+trials and retries crashed ones; a two-trial grid gives the same numbers on Ray as on the local
+backend; a trial process killed mid-run is resumed from its checkpoint and ends with the metrics
+of an uninterrupted run, on the local backend and on Ray; a Ray worker killed mid-trial loses no
+finished trial (Ray retries the task, which skips finished trials and resumes the killed one; the
+trial's process dies with its worker rather than living on).
 
 The tests share one uninterrupted run of the grid and one local Ray (each costs tens of seconds
 on 2 cores): they run in one xdist group, so in one worker, where module fixtures are made once."""
@@ -89,6 +90,24 @@ def test_a_grid_on_ray_gives_the_local_backends_numbers(tmp_path, uninterrupted,
     on_ray = compare.main([*grid(tmp_path, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
     assert per_seed(on_ray) == per_seed(local)
     assert per_seed(local)[0]["grid_mean_distance"] != per_seed(local)[1]["grid_mean_distance"]  # the seeds differ
+
+
+@pytest.mark.xdist_group("ray")
+def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path, uninterrupted):
+    reference_out, first = uninterrupted
+    shutil.copytree(reference_out / "trials", tmp_path / "trials")
+    args = grid(tmp_path, seeds=("0", "1"))
+    finished = tmp_path / "trials" / "nsga2-nominal-seed0" / "metrics.json"
+    stamp = finished.stat().st_mtime_ns
+    crashed = tmp_path / "trials" / "nsga2-nominal-seed1" / "metrics.json"
+    crashed.unlink()  # as if the trial had died before finishing
+    partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
+    assert per_seed(partial) == {0: per_seed(first)[0]} and not crashed.exists()
+    assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
+    second = compare.main(args)
+    assert finished.stat().st_mtime_ns == stamp  # skipped
+    assert crashed.exists()  # run again (resumed from its checkpoint)
+    assert per_seed(second) == per_seed(first)
 
 
 @pytest.mark.xdist_group("ray")
