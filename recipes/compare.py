@@ -28,6 +28,7 @@ from pathlib import Path
 import mol_torchrl
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
+from mol_torchrl.reporting.family import family_report
 from mol_torchrl.run.records import upgrade
 from mol_torchrl.trials import run_trial
 
@@ -46,9 +47,12 @@ FAMILY = [
      ("moead", ["nominal"], list(range(5)))],
 ]
 
+FROZEN = "6c58a87c6bd40ad4b6f3d50f4b8841327cb5786d"  # the commit that added benchmarks/protocol.md
+DECLARED = {(method, scenario): seeds for method, scenarios, seeds in FAMILY[0] for scenario in scenarios}
+
 PRESETS = {
     "family": dict(cells=FAMILY, trial_preset="quick", trial_args="--threads 1", workers=2,
-                   out="benchmarks/results/family", section="family"),
+                   out="benchmarks/results/family", section="family", frozen=FROZEN),
     # the comparison where policies learn: every method and scenario at the quick preset's 20 000
     # simulations (measured: every method walks there on nominal), limited and back first, two
     # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
@@ -194,6 +198,9 @@ def main(argv=None) -> list[dict]:
         (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, title)
     (out / "report.md").write_text(text)
+    if "frozen" in preset:  # the declared family: its cells, provenance and tests (protocol.md)
+        (out / "family.md").write_text(family_report(trials, DECLARED, preset["frozen"]))
+        print(f"the declared family's report: {out / 'family.md'}")
     figures(trials, out / "figures")
     print(text)
     if preset.get("section") and not args.no_section:

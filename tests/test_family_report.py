@@ -1,0 +1,76 @@
+"""The declared family's report: descriptive while cells are missing, the two Holm families once
+they are complete (checked by hand), and no pooling across commits not declared equivalent."""
+
+import numpy as np
+import pytest
+
+from mol_torchrl.reporting.family import PRIMARY, A, B, family_report, family_tests, missing
+from mol_torchrl.reporting.statistics import holm, welch
+from mol_torchrl.reporting.trials import group
+
+FROZEN = "f" * 40
+RESAMPLES = 200  # of each bootstrap interval: the report's shape, not its precision
+SEEDS = (0, 1, 2)
+# MOL clearly better than random in run, clearly worse in limited, level in back; ADR worse everywhere
+MEANS = {"random": {"limited": 0.6, "back": 0.9, "run": 0.9}, "nsga2": {"limited": 0.9, "back": 0.9, "run": 0.6},
+         "moead": {"limited": 0.9, "back": 0.9, "run": 0.6}, "adr+episodes": {"limited": 1.1, "back": 1.1, "run": 1.1},
+         "nsga2+magnitude+immigrants50": {"limited": 0.6, "back": 0.9}}
+DECLARED = {(m, sc): SEEDS for m, by in MEANS.items() for sc in by}
+
+
+def trial(method, scenario, seed, commit=FROZEN, host="h1"):
+    value = MEANS[method][scenario] + (0.01, -0.02, 0.015)[seed]
+    return {"method": method, "scenario": scenario, "seed": seed,
+            "metrics": {PRIMARY: value, "provenance": {"commit": commit, "dirty": False, "hostname": host,
+                                                       "cpu_model": "X"}}}
+
+
+def all_trials(**changes):
+    return [trial(m, sc, s, **changes) for (m, sc), seeds in DECLARED.items() for s in seeds]
+
+
+def test_a_partial_family_is_descriptive_only():
+    trials = [t for t in all_trials() if not (t["method"] == "moead" and t["seed"] == 2)]
+    assert missing(trials, DECLARED) == {("moead", sc): [2] for sc in ("limited", "back", "run")}
+    text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES)
+    assert "Partial: 39 of 42 declared trials finished. Descriptive only" in text
+    assert "Family A" not in text and "Holm p" not in text
+    assert "| moead | run | 2 (3) | 0.595 +- 0.021 |" in text  # 0.61 and 0.58: mean 0.595, sd 0.03 / sqrt(2)
+    assert "| moead | run | 2 (3) | 0.595 +- 0.021 | [0.580, 0.610] | fffffff | h1 (X): 0,1 |" in text
+
+
+def test_a_complete_family_runs_both_holm_families_with_their_answers():
+    trials = all_trials()
+    cells = group(trials)
+    rows = family_tests(cells, A)
+    assert [(r["method"], r["baseline"], r["scenario"]) for r in rows] == A and len(rows) == 12
+    p = [welch([t["metrics"][PRIMARY] for t in cells[(m, sc)]], [t["metrics"][PRIMARY] for t in cells[(b, sc)]])[1]
+         for m, b, sc in A]
+    assert [r["p"] for r in rows] == pytest.approx(p)
+    assert [r["holm"] for r in rows] == pytest.approx(holm(p))
+    answers = {(r["method"], r["baseline"], r["scenario"]): r["answer"] for r in rows}
+    assert answers[("nsga2", "random", "run")] == "reproduced"  # 0.6 against 0.9, sd 0.018: rejects after Holm
+    assert answers[("moead", "random", "limited")] == "contradicted"  # 0.9 against 0.6
+    assert answers[("nsga2", "random", "back")] == "not shown"  # the same values: t = 0
+    assert all(answers[(m, "adr+episodes", sc)] == "reproduced" for m in ("nsga2", "moead")
+               for sc in ("limited", "run"))
+    diff = rows[0]["diff"]  # nsga2 - random in limited, by hand: the offsets cancel
+    assert diff == pytest.approx(0.3) and rows[0]["low"] < diff < rows[0]["high"]
+    b = family_tests(cells, B)
+    assert [r["answer"] for r in b] == ["not shown", "not shown"]  # the variant equals random in both
+    text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES)
+    assert "Partial" not in text and "## Family A (Holm over 12)" in text and "## Family B (Holm over 2)" in text
+    assert text.count("| reproduced |") == sum(a == "reproduced" for a in answers.values())
+
+
+def test_trials_of_another_commit_are_pooled_only_where_declared_equivalent():
+    trials = all_trials()
+    trials[0] = trial(trials[0]["method"], trials[0]["scenario"], trials[0]["seed"], commit="e" * 40)
+    with pytest.raises(ValueError, match="not declared equivalent"):
+        family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES)
+    text = family_report(trials, DECLARED, FROZEN, equivalent={"e" * 40: FROZEN}, resamples=RESAMPLES)
+    assert "eeeeeee, fffffff" in text
+    moved = all_trials(commit="e" * 40)  # every trial of another commit: refused too, not a silent relabel
+    with pytest.raises(ValueError, match="beside the frozen"):
+        family_report(moved, DECLARED, FROZEN, resamples=RESAMPLES)
+    assert np.isfinite([r["holm"] for r in family_tests(group(moved), A)]).all()
