@@ -198,8 +198,9 @@ def main(argv=None) -> list[dict]:
         (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, title)
     (out / "report.md").write_text(text)
-    if "frozen" in preset:  # the declared family: its cells, provenance and tests (protocol.md)
-        (out / "family.md").write_text(family_report(trials, DECLARED, preset["frozen"]))
+    if "frozen" in preset:  # the declared family: its cells, provenance and tests (protocol.md), its section's text
+        text = family_report(trials, DECLARED, preset["frozen"])
+        (out / "family.md").write_text(text)
         print(f"the declared family's report: {out / 'family.md'}")
     figures(trials, out / "figures")
     print(text)
