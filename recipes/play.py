@@ -4,10 +4,14 @@
     python recipes/play.py --checkpoint runs/ppo_mol --sweep --rerun save:sweep.rrd
     python recipes/play.py --checkpoint runs/ppo_mol --command 0 0 1 --video turn.mp4
     python recipes/play.py --checkpoint docs/assets/walker --command 0.5 0 0 --rerun off --frames docs/assets/walker.png
+    python recipes/play.py --checkpoint runs/rough --terrain steps 0.5 --frames steps.png   # a run on --scenario rough
 
 ``--checkpoint`` is a run directory (its latest checkpoint) or a checkpoint path. ``--sweep``
 plays the 8 octant centres and standing still side by side. The MP4 of the first command comes
 from MuJoCo's offscreen renderer (EGL) and PyAV; where either is missing, the script says why.
+A run on a terrain plays every command on one tile, ``--terrain TYPE DIFFICULTY`` (a type's name
+or index; by default the first type at difficulty 0.5); the renderer draws the heightfield, its
+camera tracks the base, and the viewer shows the heightfield under the robots.
 """
 
 from __future__ import annotations
@@ -29,6 +33,7 @@ from torchrl.envs import ExplorationType, set_exploration_type
 import mol_torchrl
 from mol_torchrl.cli import Refusal
 from mol_torchrl.run import RunDir, make_env
+from mol_torchrl.task import terrain_task_of
 from mol_torchrl.viz import RerunStream
 
 SWEEP = [[0.0, 0.0, 0.0]] + [[sx * 0.5, sy * 0.5, sz * 0.5] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]
@@ -87,6 +92,20 @@ def write_frames(model, qpos: np.ndarray, path: Path, count: int) -> str:
     return f"saved {path} ({count} frames)"
 
 
+def terrain_tile(given: tuple[str, str], types: tuple[str, ...]) -> list[float]:
+    """(type index, difficulty) of ``--terrain TYPE DIFFICULTY``; refused, naming what was expected."""
+    name, difficulty = given
+    index = types.index(name) if name in types else int(name) if name.isdigit() else -1
+    try:
+        d = float(difficulty)
+    except ValueError:
+        d = float("nan")
+    if not (0 <= index < len(types) and 0.0 <= d <= 1.0):
+        raise ValueError(f"--terrain {name} {difficulty}: expected a type of {list(types)} (or its index) and a "
+                         "difficulty in [0, 1].")
+    return [float(index), d]
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
@@ -98,6 +117,8 @@ def main(argv=None) -> None:
     parser.add_argument("--video", default=None, help="MP4 path for the first command")
     parser.add_argument("--frames", default=None, help="PNG path: a strip of frames of the first command")
     parser.add_argument("--frame-count", type=int, default=6, help="frames in the --frames strip")
+    parser.add_argument("--terrain", nargs=2, metavar=("TYPE", "DIFFICULTY"), default=None,
+                        help="a terrain run's tile: a type (name or index) and a difficulty in [0, 1]")
     args = parser.parse_args(argv)
 
     try:
@@ -110,7 +131,19 @@ def main(argv=None) -> None:
     actor = RunDir.load_actor(cfg, env, checkpoint)
 
     steps = args.steps or cfg.env.episode_steps
-    start = env.reset(TensorDict(command=commands, batch_size=[len(commands)]))  # the commands, as reset state
+    reset = TensorDict(command=commands, batch_size=[len(commands)])  # the commands, as reset state
+    terrain = env.base_env.terrain
+    if terrain is not None:  # every command on the tile asked for; a fall restarts on it
+        try:
+            tile = terrain_tile(args.terrain or ("0", "0.5"), terrain.config.types)
+        except ValueError as err:
+            parser.error(str(err))
+        reset.set("terrain", torch.tensor([tile]).expand(len(commands), 2))
+        terrain_task_of(env).set_source(reset["terrain"])
+        print(f"on the tile nearest {terrain.config.types[int(tile[0])]} at difficulty {tile[1]:g}")
+    elif args.terrain:
+        parser.error(f"--terrain: the run at {args.checkpoint} is on flat ground (--scenario {cfg.env.scenario}).")
+    start = env.reset(reset)
     with set_exploration_type(ExplorationType.DETERMINISTIC), torch.no_grad():
         rollout = env.rollout(steps, actor, break_when_any_done=False, auto_reset=False, tensordict=start)
     qpos = env.transform[-1].take()
@@ -118,7 +151,7 @@ def main(argv=None) -> None:
     for c, v in zip(commands.tolist(), achieved.tolist()):
         print(f"command {np.round(c, 2).tolist()} -> mean achieved {np.round(v, 2).tolist()}")
 
-    stream = RerunStream(args.rerun, model=env.base_env.quadruped.mj, app_id="mol_torchrl_play")
+    stream = RerunStream(args.rerun, model=env.base_env.quadruped.mj, app_id="mol_torchrl_play", terrain=terrain)
     nxt = rollout["next"]
     stream.log_gait(0, qpos, commands.numpy(), nxt["velocity"].numpy(), nxt["joint_pos"].numpy(),
                     foot_geoms=env.base_env.quadruped.foot_geom_ids)

@@ -2,6 +2,7 @@
 
     python recipes/ppo_mol.py                                  # the paper's method and settings*
     python recipes/ppo_mol.py --preset quick --curriculum random --scenario limited
+    python recipes/ppo_mol.py --scenario rough --curriculum terrain-levels   # on terrain: legged_gym's baseline
     python recipes/ppo_mol.py --preset smoke --out runs/smoke  # about a minute
     python recipes/ppo_mol.py --out runs/x --resume            # continue a killed run (its own config)
     python recipes/ppo_mol.py --out runs/x --resume --total-simulations 60000   # and extend it
@@ -77,7 +78,7 @@ def main(argv: list[str] | None = None) -> dict:
         if evaluation_due(run, rollout, finished):
             point = evaluate_grid(run, simulations, rollout.generation)
             progress.evals.append(point)
-            record.evaluation = {"grid_distance": point["grid_distance"], "grid_falls": point["grid_falls"]}
+            record.evaluation = {k: v for k, v in point.items() if k not in ("simulations", "generation")}
         row = record.row()
         progress.history.append(row)
         for key, value in row.items():

@@ -204,7 +204,7 @@ def test_paper_preset_settings():
         (["--seed", "-3"], "--seed -3: expected a non-negative integer"),
         (["--rollouts-per-generation", "0"], "--rollouts-per-generation 0: expected >= 1"),
         (["--updates-per-rollout", "0"], "--updates-per-rollout 0: expected >= 1"),
-        (["--scenario", "uphill"], "--scenario 'uphill': expected one of nominal, limited, back, run."),
+        (["--scenario", "uphill"], "--scenario 'uphill': expected one of nominal, limited, back, run, rough."),
         (["--num-envs", "many"], "--num-envs 'many': expected an integer"),
         (["--crossover", "0.5,x,0"], "--crossover '0.5,x,0': expected comma-separated numbers"),
         (["--control-period", "0.013"], "--control-period 0.013: must be a positive multiple of timestep=0.005"),
@@ -296,7 +296,8 @@ def test_help_gives_every_flag_a_meaning_and_its_default(capsys, monkeypatch):
         start = text.index(flag + (" " if name not in ("compile", "resume") else ","))
         meaning = text[start:text.index("(default:", start)].split()[2:]  # less the flag and its metavar
         assert len(meaning) >= 3 and not any(word.startswith("--") for word in meaning[:1]), (flag, meaning)
-    assert "--scenario {nominal,limited,back,run} the paper's four command spaces (default: nominal)" in text
+    assert ("--scenario {nominal,limited,back,run,rough} the paper's four command spaces, or rough (the nominal "
+            "robot on terrain tiles) (default: nominal)") in text
     assert "control steps of a simulation (>= 2) (default: 400)" in text
     assert "--preset {None,smoke,quick,paper}" in text
     assert "--compile, --no-compile" in text

@@ -10,6 +10,14 @@ command's mean achieved velocity and mean positive reward over that rollout beco
 (Algorithm 1, via :class:`ObjectiveSpace`) and go to ``curriculum.tell``; ``ask`` then gives the
 next generation.
 
+On a terrain, a curriculum over a :class:`~mol_torchrl.task.TaskSpace` asks tasks: ``command``
+and ``terrain`` (a tile) per env. The env's :class:`~mol_torchrl.task.TerrainTask` gets the
+population's ``terrain`` as its source as the command transform gets ``command`` (each env placed
+on its task's tile at every reset), the fitness gains the difficulty objective
+(:class:`~mol_torchrl.curriculum.objective_space.TerrainObjectiveSpace`), and the told population
+carries ``walked``, each env's distance from its tile's centre at its last episode's end (what
+legged_gym's terrain curriculum decides on). On flat ground none of this runs.
+
     collector = CurriculumCollector(env, policy, NSGA2Curriculum(space, 50), rollouts_per_generation=6)
     for rollout in collector:               # one Rollout per collector batch
         train(rollout.batch)                # [n, T]
@@ -30,8 +38,9 @@ from torchrl.envs import TransformedEnv
 
 from mol_torchrl.curriculum.base import Curriculum
 from mol_torchrl.curriculum.fitness import rollout_fitness, rollout_positive
-from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+from mol_torchrl.curriculum.objective_space import ObjectiveSpace, objective_space_for
 from mol_torchrl.task.commands import FixedCommands
+from mol_torchrl.task.terrain_task import terrain_task_of
 from mol_torchrl.task.velocity_command import velocity_command_of
 
 
@@ -59,7 +68,8 @@ class CurriculumCollector:
         policy: the collection policy.
         curriculum: any :class:`Curriculum`.
         objective_space: maps achieved velocities and positive rewards to objectives
-            (default: Algorithm 1's for the curriculum's command space).
+            (default: Algorithm 1's for the curriculum's command space; over a task space, with
+            the difficulty objective).
         rollouts_per_generation: R.
         total_rollouts: stop after this many rollouts (None: never).
         start_rollout: rollouts already done (when resuming at a generation boundary).
@@ -101,8 +111,12 @@ class CurriculumCollector:
                 f"The env runs {num_envs} simulations but {type(curriculum).__name__} has a population of "
                 f"{curriculum.population_size}: make them equal (one command per env)."
             )
+        self.terrain_task = terrain_task_of(env)  # None on flat ground
+        if self.terrain_task is None and "terrain" in curriculum.space.population_keys:
+            raise ValueError(f"{type(curriculum).__name__} asks tasks with a terrain tile, but the env holds no "
+                             "TerrainTask: compose one after the VelocityCommand, on a QuadrupedEnv with a terrain.")
         self.env, self.curriculum = env, curriculum
-        self.objective_space = objective_space or ObjectiveSpace(curriculum.space.dim, curriculum.space)
+        self.objective_space = objective_space or objective_space_for(curriculum.space)
         self.rollouts_per_generation = rollouts_per_generation
         self.total_rollouts = total_rollouts
         self.rollouts_done = start_rollout
@@ -126,6 +140,9 @@ class CurriculumCollector:
             population = self.curriculum.ask()
             if index == 0 or first:  # a generation's first rollout (or a resumed run's)
                 self.task.set_source(FixedCommands(population["command"]))
+                if self.terrain_task is not None:  # the tasks' tiles (None: the env draws them)
+                    tiles = population.get("terrain", None)
+                    self.terrain_task.set_source(None if tiles is None else FixedCommands(tiles))
                 first = False
             asked = time.perf_counter()
             batch = next(batches)
@@ -143,6 +160,8 @@ class CurriculumCollector:
                                            self.task.reward_config)
                 self.invalid_fitness += int(measured["invalid"].sum())
                 fitness = population.clone().update(measured)
+                if self.terrain_task is not None and self.terrain_task.walked is not None:
+                    fitness.set("walked", self.terrain_task.walked.to(fitness.device).clone())
                 if self.curriculum.rollout_results:  # each rollout's, in order (those since a resume)
                     fitness.set("rollout_positive", torch.stack([*self._rollout_positive, measured["positive"]], -1))
                 self.curriculum.tell(fitness)

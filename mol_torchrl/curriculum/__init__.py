@@ -1,4 +1,5 @@
-"""Command curricula: command and objective spaces, operators, NSGA-II, MOEA/D, NSGA-III, ADR and Random."""
+"""Command curricula: command and objective spaces, operators, NSGA-II, MOEA/D, NSGA-III, ADR and Random;
+on a terrain, the terrain baselines (uniform tiles, legged_gym's levels)."""
 
 from mol_torchrl.curriculum.adr import ADRCurriculum
 from mol_torchrl.curriculum.archive import CommandArchive
@@ -6,7 +7,12 @@ from mol_torchrl.curriculum.base import Bounds, Curriculum, Immigrants, VariantV
 from mol_torchrl.curriculum.moead import MOEADCurriculum, das_dennis, partitions_for, tchebycheff
 from mol_torchrl.curriculum.nsga2 import NSGA2Curriculum
 from mol_torchrl.curriculum.nsga3 import NSGA3Curriculum
-from mol_torchrl.curriculum.objective_space import ObjectiveSpace, simplex_vertices
+from mol_torchrl.curriculum.objective_space import (
+    ObjectiveSpace,
+    TerrainObjectiveSpace,
+    objective_space_for,
+    simplex_vertices,
+)
 from mol_torchrl.curriculum.operators import (
     PAPER_CROSSOVER,
     PAPER_MUTATION,
@@ -26,6 +32,8 @@ from mol_torchrl.curriculum.pareto import (
     rank_and_crowding,
 )
 from mol_torchrl.curriculum.reference_survival import HyperplaneNormalization, reference_direction_survival
+from mol_torchrl.curriculum.terrain_levels import TerrainLevelsCurriculum, update_levels
+from mol_torchrl.curriculum.terrain_uniform import TerrainUniformCurriculum
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.curriculum.variants import VARIANTS, Learnability, LearningProgress, MagnitudeFitness, parse_curriculum
 
@@ -36,6 +44,11 @@ CURRICULA = {
     "adr": ADRCurriculum,
     "random": RandomCurriculum,
 }
+# baselines that draw the terrain part of a task themselves: over a TaskSpace only (--scenario rough)
+TERRAIN_CURRICULA = {
+    "terrain-uniform": TerrainUniformCurriculum,
+    "terrain-levels": TerrainLevelsCurriculum,
+}
 
 __all__ = [
     "ADRCurriculum",
@@ -43,6 +56,10 @@ __all__ = [
     "Immigrants",
     "VariantValues",
     "CURRICULA",
+    "TERRAIN_CURRICULA",
+    "TerrainLevelsCurriculum",
+    "TerrainObjectiveSpace",
+    "TerrainUniformCurriculum",
     "CommandArchive",
     "Learnability",
     "LearningProgress",
@@ -67,6 +84,7 @@ __all__ = [
     "gaussian_mutation",
     "HyperplaneNormalization",
     "make_offspring",
+    "objective_space_for",
     "parse_curriculum",
     "partitions_for",
     "rank_and_crowding",
@@ -75,6 +93,7 @@ __all__ = [
     "simplex_vertices",
     "tchebycheff",
     "uniform_crossover",
+    "update_levels",
 ]
 
 

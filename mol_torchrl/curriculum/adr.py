@@ -107,7 +107,7 @@ class ADRCurriculum(Curriculum):
         self.counts = torch.zeros(self.space.dim, 2, dtype=torch.int64)
         # each bound's last decision: its buffer's mean performance (NaN before the first one)
         self.decided_mean = torch.full((self.space.dim, 2), float("nan"))
-        self.archive = CommandArchive(self.device)
+        self.archive = CommandArchive(self.device, self.space.population_keys)
 
     def _ask(self) -> torch.Tensor:
         n, d = self.population_size, self.space.dim

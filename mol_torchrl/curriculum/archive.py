@@ -12,12 +12,13 @@ from mol_torchrl.curriculum.pareto import rank_and_crowding
 class CommandArchive:
     """Every command told so far, with its objectives and the generation it was tried at."""
 
-    def __init__(self, device):
+    def __init__(self, device, keys: tuple[str, ...] = ("command",)):
         self.device = torch.device(device)
+        self.keys = tuple(keys)  # the population keys of a decision vector (a task space's: command, terrain)
         self.data: TensorDict | None = None
 
     def add(self, told: TensorDict) -> None:
-        entry = told.select("command", "objectives", "generation").to(self.device)
+        entry = told.select(*self.keys, "objectives", "generation").to(self.device)
         self.data = entry if self.data is None else torch.cat((self.data, entry))
 
     def __len__(self) -> int:

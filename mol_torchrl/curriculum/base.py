@@ -8,10 +8,15 @@
         curriculum.tell(population)                   # fitness of the asked commands
 
 ``ask`` is idempotent until ``tell``; ``tell`` takes the asked population with ``"objectives"``
-[n, m] (maximised; m = 4 for 3-D commands) and, where an algorithm needs it, ``"positive"`` [n]
+[n, m] (maximised; m = 4 for 3-D commands, 5 on a terrain) and, where an algorithm needs it, ``"positive"`` [n]
 (ADR) or ``"velocity"``. ``population()`` is the algorithm's current set (for metrics), and
 ``state_dict()``/``load_state_dict()`` make a curriculum resumable mid-run: a restored curriculum
 gives the same next ``ask()``.
+
+The algorithms breed decision vectors [n, d], points of their space; the space says which
+population keys hold them (``space.population_keys``, ``space.split``, ``space.join``): a command
+space, ``command`` alone; a :class:`~mol_torchrl.task.TaskSpace`, ``command`` [n, 3] and
+``terrain`` [n, 2] (a tile), so that one algorithm evolves commands, or commands with their tiles.
 """
 
 from __future__ import annotations
@@ -58,9 +63,11 @@ class Curriculum(abc.ABC):
     """Base class: population size, command space, generator, device, generation counter.
 
     Args:
-        space: the command space (any box: the algorithms are generic over decision vectors).
+        space: the command space, or a task space (command and tile): any box, the algorithms are
+            generic over decision vectors.
         population_size: commands per generation (> 0).
-        num_objectives: objectives per command (d + 1 for the objective space of Algorithm 1).
+        num_objectives: objectives per command (d + 1 for the objective space of Algorithm 1, d + 2
+            on a terrain: :func:`~mol_torchrl.curriculum.objective_space.objective_space_for`).
         seed: seed of the curriculum's own CPU ``torch.Generator``.
         device: where the population's tensors live.
         fitness: a named variant's objectives (see :mod:`~mol_torchrl.curriculum.variants`): called
@@ -100,11 +107,11 @@ class Curriculum(abc.ABC):
     def ask(self) -> TensorDict:
         """The population [n] to simulate next (the same one until ``tell``)."""
         if self._asked is None:
-            commands = self._ask().to(self.device)
+            vectors = self._ask().to(self.device)
             self._asked = TensorDict(
-                command=commands,
-                generation=torch.full((commands.shape[0],), self.generation, device=self.device),
-                batch_size=[commands.shape[0]],
+                **self.space.split(vectors),
+                generation=torch.full((vectors.shape[0],), self.generation, device=self.device),
+                batch_size=[vectors.shape[0]],
                 device=self.device,
             )
             self._annotate(self._asked)
@@ -142,7 +149,7 @@ class Curriculum(abc.ABC):
     # ---------------------------------------------------------------- for subclasses
     @abc.abstractmethod
     def _ask(self) -> torch.Tensor:
-        """New commands [n, d] for this generation."""
+        """New decision vectors [n, d] (commands, or tasks) for this generation."""
 
     @abc.abstractmethod
     def _tell(self, told: TensorDict) -> None:

@@ -2,14 +2,19 @@
 objectives a curriculum is told. Per command, the mean achieved velocity and the mean positive
 reward over its simulation (the positive part of eq. (1): :func:`~mol_torchrl.task.tracking_reward.positive_reward`),
 then the velocity projected on the unit sphere and each objective weighed by that reward
-(:meth:`~mol_torchrl.curriculum.objective_space.ObjectiveSpace.fitness`)."""
+(:meth:`~mol_torchrl.curriculum.objective_space.ObjectiveSpace.fitness`).
+
+On a terrain (a :class:`~mol_torchrl.curriculum.objective_space.TerrainObjectiveSpace`), each
+command's ``difficulty`` too: the mean over its steps of the difficulty of the tile it walked on
+(the env's ``terrain`` output, constant over a generation's rollout: every reset puts the env back
+on its task's tile), and the objectives gain the difficulty mastered, ``difficulty x positive``."""
 
 from __future__ import annotations
 
 import torch
 from tensordict import TensorDictBase
 
-from mol_torchrl.curriculum.objective_space import ObjectiveSpace
+from mol_torchrl.curriculum.objective_space import ObjectiveSpace, TerrainObjectiveSpace
 from mol_torchrl.task.tracking_reward import TrackingRewardConfig, positive_reward
 
 
@@ -26,6 +31,10 @@ def rollout_fitness(
     invalid = ~(torch.isfinite(velocity).all(-1) & torch.isfinite(positive))
     velocity = torch.where(invalid[:, None], torch.zeros_like(velocity), velocity)
     positive = torch.where(invalid, torch.zeros_like(positive), positive)
+    if isinstance(objective_space, TerrainObjectiveSpace):
+        difficulty = batch["terrain"][..., 1].mean(-1)
+        return {"velocity": velocity, "positive": positive, "difficulty": difficulty,
+                "objectives": objective_space.fitness(velocity, positive, difficulty), "invalid": invalid}
     return {"velocity": velocity, "positive": positive, "objectives": objective_space.fitness(velocity, positive),
             "invalid": invalid}
 

@@ -139,7 +139,7 @@ class MOEADCurriculum(RandomImmigrants, Curriculum):
         anywhere = two_distinct(n, n, self.generator).to(self.device)
         within = (torch.rand(n, 1, generator=self.generator) < self.prob_neighbor_mating).to(self.device)
         parents = torch.where(within, local, anywhere) if t >= 2 else anywhere
-        command = self.solutions["command"]
+        command = self.space.join(self.solutions)
         g = self.generation
         children = make_offspring(
             command[parents[:, 0]], command[parents[:, 1]], self.space, self.generator,
@@ -149,7 +149,7 @@ class MOEADCurriculum(RandomImmigrants, Curriculum):
         return self._with_immigrants(children, anywhere=True)  # not always the same subproblems'
 
     def _tell(self, told: TensorDict) -> None:
-        offspring = told.select("command", "objectives", "generation")
+        offspring = told.select(*self.space.population_keys, "objectives", "generation")
         f = offspring["objectives"]
         if self.solutions is None:
             self.solutions, self.ideal = offspring.clone(), f.amax(0)

@@ -87,7 +87,7 @@ class NSGA2Curriculum(RandomImmigrants, Curriculum):
             return self.space.sample(n, generator=self.generator)
         pairs = math.ceil(n / 2)
         winners = binary_tournament(self.parents["rank"], self.parents["crowding"], 2 * pairs, self.generator)
-        command = self.parents["command"]
+        command = self.space.join(self.parents)
         g = self.generation
         children = make_offspring(
             command[winners[:pairs]],
@@ -101,17 +101,17 @@ class NSGA2Curriculum(RandomImmigrants, Curriculum):
         return self._with_immigrants(children[:n])
 
     def _tell(self, told: TensorDict) -> None:
-        offspring = told.select("command", "objectives", "generation")
+        offspring = told.select(*self.space.population_keys, "objectives", "generation")
         offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
         if self.parents is None:
             pool = offspring
         else:
-            parents = self.parents.select("command", "objectives", "generation", "age")
+            parents = self.parents.select(*self.space.population_keys, "objectives", "generation", "age")
             parents["age"] = parents["age"] + 1
             pool = torch.cat((parents, offspring))
         keep, rank, crowding = rank_and_crowding(
             pool["objectives"], self.population_size, self.generator, backend=self.backend,
-            decisions=pool["command"] if self.spread else None,
+            decisions=self.space.join(pool) if self.spread else None,
         )
         self.parents = pool[keep].clone()
         self.parents["rank"], self.parents["crowding"] = rank[keep], crowding[keep].float()

@@ -104,7 +104,7 @@ class NSGA3Curriculum(Curriculum):
             return self.space.sample(n, generator=self.generator)
         pairs = math.ceil(n / 2)
         chosen = torch.randint(self.parents.shape[0], (2 * pairs,), generator=self.generator).to(self.device)
-        command = self.parents["command"]
+        command = self.space.join(self.parents)
         g = self.generation
         children = make_offspring(
             command[chosen[:pairs]], command[chosen[pairs:]], self.space, self.generator,
@@ -113,12 +113,12 @@ class NSGA3Curriculum(Curriculum):
         return children[:n]
 
     def _tell(self, told: TensorDict) -> None:
-        offspring = told.select("command", "objectives", "generation")
+        offspring = told.select(*self.space.population_keys, "objectives", "generation")
         offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
         if self.parents is None:
             pool = offspring
         else:
-            parents = self.parents.select("command", "objectives", "generation", "age")
+            parents = self.parents.select(*self.space.population_keys, "objectives", "generation", "age")
             parents["age"] = parents["age"] + 1
             pool = torch.cat((parents, offspring))
         keep, rank, niche = reference_direction_survival(

@@ -21,7 +21,7 @@ class RandomCurriculum(Curriculum):
 
     def __init__(self, *args, **kwargs):
         super().__init__(*args, **kwargs)
-        self.archive = CommandArchive(self.device)
+        self.archive = CommandArchive(self.device, self.space.population_keys)
 
     def _ask(self) -> torch.Tensor:
         return self.space.sample(self.population_size, generator=self.generator)

@@ -163,12 +163,17 @@ ADR_VARIANTS = {"episodes": dict(per_rollout=True, buffer_size=50, delta=0.05)}
 
 
 def parse_curriculum(label: str) -> tuple[str, list[str]]:
-    """``"nsga2+magnitude+immigrants"`` -> ``("nsga2", ["magnitude", "immigrants"])``, checked."""
-    from mol_torchrl.curriculum import CURRICULA  # the registry imports this module
+    """``"nsga2+magnitude+immigrants"`` -> ``("nsga2", ["magnitude", "immigrants"])``, checked.
+
+    A name is a curriculum of ``CURRICULA`` or a terrain baseline of ``TERRAIN_CURRICULA``
+    (``terrain-uniform``, ``terrain-levels``: algorithms of their own, not variants of one, so a
+    name without ``+``; like Random's, they take no variant)."""
+    from mol_torchrl.curriculum import CURRICULA, TERRAIN_CURRICULA  # the registry imports this module
 
     name, *variants = label.split("+")
-    if name not in CURRICULA:
-        raise ValueError(f"curriculum {label!r}: {name!r} is not one of {sorted(CURRICULA)}.")
+    if name not in CURRICULA and name not in TERRAIN_CURRICULA:
+        names = sorted(CURRICULA) + sorted(TERRAIN_CURRICULA)
+        raise ValueError(f"curriculum {label!r}: {name!r} is not one of {names}.")
     if name == "adr":
         if len(variants) > 1 or any(v not in ADR_VARIANTS for v in variants):
             raise ValueError(f"curriculum {label!r}: ADR takes at most one variant of {list(ADR_VARIANTS)}.")

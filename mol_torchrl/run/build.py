@@ -1,5 +1,10 @@
 """What a training run is made of, built from its config: the env and its task, the curriculum,
-the actor-critic and its PPO update, the curriculum collector, checkpointing, logger and viewer."""
+the actor-critic and its PPO update, the curriculum collector, checkpointing, logger and viewer.
+
+A terrain scenario (``--scenario rough``: ``EnvSettings.terrain``) is resolved here: every env of
+the run on the one terrain of the run's seed, the task a command and a tile (a
+:class:`~mol_torchrl.task.TerrainTask` after the command transform; the curriculum over a
+:class:`~mol_torchrl.task.TaskSpace`, with the terrain objective space's count)."""
 
 from __future__ import annotations
 
@@ -16,13 +21,13 @@ from torchrl.envs import TransformedEnv
 from torchrl.record.loggers import Logger, get_logger
 
 from mol_torchrl.collectors import CurriculumCollector
-from mol_torchrl.curriculum import CURRICULA, Curriculum, parse_curriculum
+from mol_torchrl.curriculum import CURRICULA, TERRAIN_CURRICULA, Curriculum, objective_space_for, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.envs import FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
-from mol_torchrl.metrics import command_grid
+from mol_torchrl.metrics import command_grid, training_terrain_tasks
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
 from mol_torchrl.run.config import Config
-from mol_torchrl.task import CommandSpace, TrackingRewardConfig, VelocityCommand
+from mol_torchrl.task import CommandSpace, TaskSpace, TerrainTask, TrackingRewardConfig, VelocityCommand
 from mol_torchrl.viz import RerunStream, TrackedStates
 
 
@@ -65,13 +70,16 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
              ) -> TransformedEnv:
     """The env and its task; ``robust``: with the config's robustness options (the training env)."""
     env_cfg = cfg.env
+    terrain = env_cfg.terrain(cfg.seed)  # one terrain a run: the training and evaluation envs share it
     config = QuadrupedConfig(control_period=env_cfg.control_period, episode_steps=env_cfg.episode_steps,
-                             robustness=env_cfg.robustness() if robust else Robustness())
-    base = QuadrupedEnv(num_envs, env_cfg.scenario, robot=env_cfg.robot, config=config, seed=seed,
+                             robustness=env_cfg.robustness() if robust else Robustness(), terrain=terrain)
+    base = QuadrupedEnv(num_envs, env_cfg.robot_scenario(), robot=env_cfg.robot, config=config, seed=seed,
                         device=env_cfg.device, backend=env_cfg.backend, nthread=env_cfg.threads or None)
     reward = TrackingRewardConfig(kind=cfg.reward.kind, fall_penalty=cfg.reward.fall_penalty,
                                   nominal_height=base.nominal_height)
     env = FastResetEnv(base, VelocityCommand(space=CommandSpace(), reward=reward))  # TorchRL's partial reset, faster
+    if terrain is not None:
+        env.append_transform(TerrainTask())  # each env's tile: a population's, or the env's uniform draws
     if tracked:
         env.append_transform(TrackedStates(tracked))  # gait traces for the viewer
     return env
@@ -80,11 +88,28 @@ def make_env(cfg: Config, num_envs: int, seed: int, tracked: tuple[int, ...] = (
 def make_curriculum(cfg: Config, space: CommandSpace) -> Curriculum:
     """The curriculum named by ``--curriculum``: the paper's (nsga2, moead, adr, random), NSGA-III
     (nsga3), or a MOL variant of one of the paper's (``nsga2+magnitude``: see
-    mol_torchrl.curriculum.variants)."""
+    mol_torchrl.curriculum.variants); on a terrain scenario, over the tasks of the terrain (a
+    command and a tile), and the terrain baselines (terrain-uniform, terrain-levels) too."""
     name, variants = parse_curriculum(cfg.curriculum.method)
     options = cfg.curriculum.schedules() if name in ("nsga2", "moead", "nsga3") else {}
     options.update(variant_options(variants, space, name))
-    return CURRICULA[name](space, cfg.env.num_envs, seed=cfg.seed, device=cfg.env.device, **options)
+    terrain = cfg.env.terrain(cfg.seed)
+    if terrain is not None:
+        space = TaskSpace.of_terrain(terrain, space)
+        options["num_objectives"] = objective_space_for(space).num_objectives
+        if name == "terrain-levels":
+            options.update(tile_size=terrain.tile_size,
+                           episode_seconds=cfg.env.episode_steps * cfg.env.control_period)
+    return {**CURRICULA, **TERRAIN_CURRICULA}[name](space, cfg.env.num_envs, seed=cfg.seed, device=cfg.env.device,
+                                                    **options)
+
+
+def eval_env_size(cfg: Config, space: CommandSpace) -> int:
+    """Envs of an evaluation env: the grid's 125 commands at once; on a terrain, as many as the
+    training evaluation's tasks too (the grid and they each in one batch)."""
+    grid = len(command_grid(space))
+    terrain = cfg.env.terrain(cfg.seed)
+    return grid if terrain is None else max(grid, training_terrain_tasks(len(terrain.types), space).shape[0])
 
 
 @dataclass
@@ -138,7 +163,7 @@ def build(cfg: Config) -> Run:
     n = curriculum.population_size  # MOEA/D: the Das-Dennis weight count nearest num_envs
     streaming = cfg.io.rerun != "off"
     env = make_env(cfg, n, seed=cfg.seed, tracked=(0, 1) if streaming else (), robust=True)
-    stream = RerunStream(cfg.io.rerun, space=space, model=env.base_env.quadruped.mj)
+    stream = RerunStream(cfg.io.rerun, space=space, model=env.base_env.quadruped.mj, terrain=env.base_env.terrain)
     actor, critic, norm = make_actor_critic(env.action_spec, env.base_env.observation_dim, std=ppo.std,
                                             init_std=ppo.init_std, device=env_cfg.device)
     policy = collection_policy(actor)
@@ -153,7 +178,7 @@ def build(cfg: Config) -> Run:
                                     total_rollouts=rollouts_total)
     # the evaluation env: its own reset noise; the deterministic policy draws nothing, so
     # evaluating during training leaves the training run exactly as it is without
-    eval_env = make_env(cfg, len(command_grid(space)), seed=20_000 + cfg.seed)
+    eval_env = make_env(cfg, eval_env_size(cfg, space), seed=20_000 + cfg.seed)
     checkpoint = Checkpoint(policy=actor, critic=critic, optim=optim, curriculum=curriculum,
                             collector=collector.collector, env_rng=EnvRNG(env.base_env), rng=GlobalRNGState(),
                             eval_rng=EnvRNG(eval_env.base_env), progress=progress,

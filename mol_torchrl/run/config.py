@@ -24,8 +24,9 @@ import torch
 import tyro
 
 from mol_torchrl.cli import Refusal
-from mol_torchrl.curriculum import Schedule, parse_curriculum
-from mol_torchrl.envs import BACKENDS, QuadrupedConfig, Robustness, get_robot, get_scenario
+from mol_torchrl.curriculum import TERRAIN_CURRICULA, Schedule, parse_curriculum
+from mol_torchrl.curriculum.variants import FITNESS
+from mol_torchrl.envs import BACKENDS, QuadrupedConfig, Robustness, TerrainConfig, get_robot, get_scenario
 from mol_torchrl.ppo import check_advantage, check_exploration
 from mol_torchrl.task import TrackingRewardConfig
 from mol_torchrl.viz import parse_mode
@@ -92,11 +93,22 @@ def _device_type(device: str) -> str | None:
         return None
 
 
+# run scenarios on a terrain: the robot's scenario (envs.scenarios) each runs with. A robot's scenario
+# changes what it can do; these change the ground and the task (a command and a tile), so they live
+# here, with the run, not in envs.scenarios
+TERRAIN_SCENARIOS = {"rough": "nominal"}
+
+
 @dataclass
 class EnvSettings:
-    """The quadruped env: robot, scenario, timing, physics, and the training env's sim-to-real options."""
+    """The quadruped env: robot, scenario, timing, physics, and the training env's sim-to-real options.
 
-    scenario: Literal["nominal", "limited", "back", "run"] = "nominal"  # the paper's four command spaces
+    ``--scenario rough`` is the nominal robot on a terrain (``TerrainConfig``'s defaults, generated
+    from the run's seed, so that the training and evaluation envs share it) with tasks of a
+    command and a tile (:class:`~mol_torchrl.task.TaskSpace`); cpu backend only."""
+
+    # the paper's four command spaces, or rough (the nominal robot on terrain tiles)
+    scenario: Literal["nominal", "limited", "back", "run", "rough"] = "nominal"
     robot: str = "quadruped"  # quadruped | go2 (Menagerie's Unitree Go2) | the path of a 12-DoF MJCF
     num_envs: int = 50  # the population size: one command per env (MOEA/D: its nearest weight count)
     episode_steps: int = 400  # control steps of a simulation (>= 2)
@@ -122,8 +134,18 @@ class EnvSettings:
         except (TypeError, ValueError) as err:
             raise Refusal(f"robustness options: {err}") from None
 
+    def robot_scenario(self) -> str:
+        """The robot's scenario: ``scenario`` itself, or the one a terrain scenario runs with."""
+        return TERRAIN_SCENARIOS.get(self.scenario, self.scenario)
+
+    def terrain(self, seed: int) -> TerrainConfig | None:
+        """The terrain of the scenario (None: flat ground), generated from ``seed``."""
+        return TerrainConfig(seed=seed) if self.scenario in TERRAIN_SCENARIOS else None
+
     def check(self) -> None:
-        _owned("scenario", self.scenario, lambda: get_scenario(self.scenario))
+        _owned("scenario", self.scenario, lambda: get_scenario(self.robot_scenario()))
+        _expect("backend", self.backend, self.scenario not in TERRAIN_SCENARIOS or self.backend == "cpu",
+                f"cpu with --scenario {self.scenario} (the terrain runs on the cpu backend only)")
         _owned("robot", self.robot, lambda: get_robot(self.robot))
         _expect("robot", self.robot, get_robot(self.robot).model_path.is_file(),
                 "one of the named robots or the path of an MJCF file that exists")
@@ -162,7 +184,8 @@ class RewardSettings:
 class CurriculumSettings:
     """The curriculum and the evolutionary curricula's operator schedules."""
 
-    # nsga2 | moead | nsga3 | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...
+    # nsga2 | moead | nsga3 | adr | random, or a variant: nsga2+magnitude, adr+episodes, ...; on
+    # --scenario rough also the terrain baselines terrain-uniform | terrain-levels (legged_gym's)
     method: Annotated[str, tyro.conf.arg(name="curriculum")] = "nsga2"
     crossover: Numbers = (0.5, 0.3, 0.0)  # NSGA-II/MOEA/D/NSGA-III crossover probability at schedule_at's generations
     mutation: Numbers = (0.8, 0.6, 0.4)  # their mutation probability at the generations of schedule_at
@@ -346,3 +369,10 @@ def validate(cfg: Config) -> None:
     samples = cfg.env.num_envs * cfg.env.episode_steps
     _expect("minibatches", cfg.ppo.minibatches, 1 <= cfg.ppo.minibatches <= samples,
             f"between 1 and the samples of a rollout ({samples})")
+    name, variants = parse_curriculum(cfg.curriculum.method)
+    on_terrain = cfg.env.scenario in TERRAIN_SCENARIOS
+    _expect("curriculum", cfg.curriculum.method, name not in TERRAIN_CURRICULA or on_terrain,
+            f"a terrain scenario for a terrain baseline (--scenario {', '.join(TERRAIN_SCENARIOS)})")
+    _expect("curriculum", cfg.curriculum.method, not (on_terrain and any(v in FITNESS for v in variants)),
+            f"no fitness variant with --scenario {cfg.env.scenario} (they re-score Algorithm 1's velocity objectives "
+            "and would drop the difficulty objective)")

@@ -1,13 +1,29 @@
 """What a run measures: each rollout's record, the evaluation curve's points and the final
-metrics on the evaluation draws."""
+metrics on the evaluation draws.
+
+On a terrain scenario the 125-grid is evaluated on flat ground (the first type's difficulty-0
+tile: every ``grid_*`` figure is comparable with a flat run's), the final population on its
+tasks' tiles, and the terrain test sets (:func:`~mol_torchrl.metrics.terrain_tasks`) beside them:
+the training curve's 135 tasks at each evaluation (``terrain_distance``, ``terrain_falls``), the
+405 at the end, with each tile's mean distance (``terrain_tiles``)."""
 
 from __future__ import annotations
 
+import torch
+
 from mol_torchrl.collectors import Rollout
 from mol_torchrl.diagnostics import generation_diagnostics
-from mol_torchrl.metrics import command_grid, evaluate, mean_distance, quadrant_density
+from mol_torchrl.metrics import (
+    command_grid,
+    distance_by_tile,
+    evaluate,
+    mean_distance,
+    quadrant_density,
+    terrain_tasks,
+    training_terrain_tasks,
+)
 from mol_torchrl.provenance import provenance
-from mol_torchrl.run.build import Run, make_env
+from mol_torchrl.run.build import Run, eval_env_size, make_env
 from mol_torchrl.run.records import FinalMetrics, RolloutRecord, Timer, peak_rss_mb
 from mol_torchrl.run.run_dir import RunDir
 from mol_torchrl.task import REWARD_TERMS, batch_reward_terms
@@ -38,11 +54,25 @@ def evaluation_due(run: Run, rollout: Rollout, finished: bool) -> bool:
     return bool(every) and (finished or rollout.last_of_generation and (rollout.generation + 1) % every == 0)
 
 
+def flat_tiles(run: Run, count: int) -> torch.Tensor | None:
+    """``count`` flat tiles (type 0, difficulty 0) on a terrain scenario; None on flat ground."""
+    return None if run.cfg.env.terrain(run.cfg.seed) is None else torch.zeros(count, 2)
+
+
 def evaluate_grid(run: Run, simulations: int, generation: int) -> dict:
-    """The deterministic policy on the 125-grid: mean distance and falls (a point of the curve)."""
-    grid = evaluate(run.policy, run.eval_env, command_grid(run.space))
-    return {"simulations": simulations, "generation": generation,
-            "grid_distance": float(grid["distance"].mean()), "grid_falls": int(grid["fell"].sum())}
+    """The deterministic policy on the 125-grid: mean distance and falls (a point of the curve); on a
+    terrain, the grid on flat ground and the training curve's terrain set (``terrain_distance``,
+    ``terrain_falls``)."""
+    commands = command_grid(run.space)
+    grid = evaluate(run.policy, run.eval_env, commands, terrain=flat_tiles(run, len(commands)))
+    point = {"simulations": simulations, "generation": generation,
+             "grid_distance": float(grid["distance"].mean()), "grid_falls": int(grid["fell"].sum())}
+    terrain = run.cfg.env.terrain(run.cfg.seed)
+    if terrain is not None:
+        tasks = training_terrain_tasks(len(terrain.types), run.space)
+        on_terrain = evaluate(run.policy, run.eval_env, tasks["command"], terrain=tasks["terrain"])
+        point.update(terrain_distance=float(on_terrain["distance"].mean()), terrain_falls=int(on_terrain["fell"].sum()))
+    return point
 
 
 def eval_draw_seed(seed: int, draw: int) -> int:
@@ -58,18 +88,25 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
     with the curves, the costs and the run's provenance."""
     cfg, space = run.cfg, run.space
     population = run.curriculum.population()
-    draws, eval_physics = [], []
+    terrain = cfg.env.terrain(cfg.seed)
+    tasks = None if terrain is None else terrain_tasks(len(terrain.types), space)
+    draws, eval_physics, terrain_draws = [], [], []
     for draw in range(cfg.io.eval_draws):
-        eval_env = make_env(cfg, len(command_grid(space)), seed=eval_draw_seed(cfg.seed, draw))
-        grid_k = evaluate(run.policy, eval_env, command_grid(space))
-        draws.append((grid_k, evaluate(run.policy, eval_env, population["command"])))
+        eval_env = make_env(cfg, eval_env_size(cfg, space), seed=eval_draw_seed(cfg.seed, draw))
+        grid_k = evaluate(run.policy, eval_env, command_grid(space), terrain=flat_tiles(run, len(command_grid(space))))
+        draws.append((grid_k, evaluate(run.policy, eval_env, population["command"],
+                                       terrain=population.get("terrain", None) if tasks is not None else None)))
+        if tasks is not None:
+            terrain_draws.append(evaluate(run.policy, eval_env, tasks["command"], terrain=tasks["terrain"]))
         eval_physics.append(eval_env.base_env.physics_seconds)
     grid, pop_eval = draws[0]
     history = run.progress.history
     grid_draws = [float(g["distance"].mean()) for g, _ in draws]
     population_draws = [float(p["distance"].mean()) for _, p in draws]
     records = RunDir(run.out).records()
+    on_terrain = {} if terrain is None else terrain_metrics(terrain_draws, terrain.types)
     return FinalMetrics(
+        **on_terrain,
         grid_mean_distance_over_draws=sum(grid_draws) / len(grid_draws),
         population_mean_distance_over_draws=sum(population_draws) / len(population_draws),
         grid_mean_distance_draws=grid_draws,
@@ -99,3 +136,19 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         provenance_start=records.get("provenance"),
         provenance_resumed=records.get("resumed", []),
     )
+
+
+def terrain_metrics(draws: list, types: tuple[str, ...]) -> dict:
+    """The final metrics of the terrain test set, from its evaluation on each draw: the mean
+    distance and the falls per draw, and per tile (type, difficulty) the mean distance over the
+    draws, each draw's, and the falls."""
+    means = [float(d["distance"].mean()) for d in draws]
+    per_draw = [distance_by_tile(d) for d in draws]
+    tiles = []
+    for k, tile in enumerate(per_draw[0]):
+        distances = [rows[k]["mean_distance"] for rows in per_draw]
+        tiles.append({"type": types[tile["type_index"]], "difficulty": tile["difficulty"],
+                      "mean_distance": sum(distances) / len(distances), "mean_distance_draws": distances,
+                      "falls_draws": [rows[k]["falls"] for rows in per_draw], "tasks": tile["tasks"]})
+    return {"terrain_mean_distance_over_draws": sum(means) / len(means), "terrain_mean_distance_draws": means,
+            "terrain_falls_draws": [int(d["fell"].sum()) for d in draws], "terrain_tiles": tiles}

@@ -3,6 +3,9 @@ final metrics (metrics.json), each a typed record; and the loop's timer.
 
 ``SCHEMA_VERSION`` is metrics.json's layout: 1 had one evaluation draw and no provenance; 2 adds
 the draws (``*_draws``, ``*_over_draws``, ``eval_draw_seeds``), ``physics_s`` and the provenance.
+Schema 2's terrain fields (``TERRAIN_FIELDS``) are optional: a run on a terrain scenario writes
+them, any other leaves them out (absent, not null), so a flat run's record is what it was, every
+record written before them reads as it did, and :func:`upgrade` passes them through.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ class RolloutRecord:
     population_distance: float | None = None  # end of a generation only
     population_density: float | None = None
     curriculum: dict[str, float] = field(default_factory=dict)
-    evaluation: dict[str, float] = field(default_factory=dict)  # grid_distance, grid_falls
+    evaluation: dict[str, float] = field(default_factory=dict)  # grid_distance, grid_falls (terrain_*: on terrain)
 
     def row(self) -> dict[str, float]:
         """The flat row the logger and the history keep (``reward/...``, ``curriculum/...``, ``eval/...``)."""
@@ -86,10 +89,20 @@ class FinalMetrics:
     provenance_start: dict | None  # the one that started it (config.json)
     provenance_resumed: list[dict]
     schema_version: int = SCHEMA_VERSION
+    # a terrain scenario's only (TERRAIN_FIELDS): the 405 tasks of metrics.terrain_tasks (27 commands on
+    # three levels of each type) over the draws, and per tile walked on (type, difficulty) its mean
+    # distance over the draws, each draw's, its falls per draw and its task count
+    terrain_mean_distance_over_draws: float | None = None
+    terrain_mean_distance_draws: list[float] | None = None
+    terrain_falls_draws: list[int] | None = None
+    terrain_tiles: list[dict] | None = None
 
     def as_dict(self) -> dict:
-        """metrics.json's content, ``schema_version`` first."""
+        """metrics.json's content, ``schema_version`` first; the terrain fields only when measured."""
         values = dataclasses.asdict(self)
+        for name in TERRAIN_FIELDS:
+            if values[name] is None:
+                del values[name]
         return {"schema_version": values.pop("schema_version"), **values}
 
     def to_json(self) -> str:
@@ -105,6 +118,8 @@ class FinalMetrics:
         return cls(**values)
 
 
+TERRAIN_FIELDS = ("terrain_mean_distance_over_draws", "terrain_mean_distance_draws", "terrain_falls_draws",
+                  "terrain_tiles")
 AGE_KEYS = ("curriculum/survivor_age_mean", "curriculum/survivor_age_max")
 
 

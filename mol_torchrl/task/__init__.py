@@ -1,8 +1,11 @@
 """The task: the command space, the command transform (commands as tensordict state, drawn from a
-command source at reset) and the tracking reward."""
+command source at reset) and the tracking reward; on a terrain, the task space (command and tile)
+and the terrain transform (the tile of each env, chosen at reset as the command is)."""
 
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.task.commands import CommandSource, FixedCommands, UniformCommands
+from mol_torchrl.task.task_space import TaskSpace
+from mol_torchrl.task.terrain_task import TerrainTask, terrain_task_of
 from mol_torchrl.task.tracking_reward import (
     PENALTIES,
     REWARD_TERMS,
@@ -24,6 +27,8 @@ __all__ = [
     "CommandSource",
     "CommandSpace",
     "FixedCommands",
+    "TaskSpace",
+    "TerrainTask",
     "TrackingRewardConfig",
     "UniformCommands",
     "VelocityCommand",
@@ -36,6 +41,7 @@ __all__ = [
     "positive_terms",
     "reward_terms",
     "tracking_reward",
+    "terrain_task_of",
     "velocity_command_of",
 ]
 

@@ -1,4 +1,10 @@
-"""The space of velocity commands (vx, vy, yaw rate): bounds, validation, sampling, grid, octants."""
+"""The space of velocity commands (vx, vy, yaw rate): bounds, validation, sampling, grid, octants.
+
+A curriculum's decision vectors are points of a space; the space also says which population keys
+hold them (:attr:`CommandSpace.population_keys`, :meth:`split`, :meth:`join`): here one, ``command``.
+:class:`~mol_torchrl.task.TaskSpace` extends the box by a terrain tile and splits its vectors over
+``command`` and ``terrain``.
+"""
 
 from __future__ import annotations
 
@@ -46,6 +52,22 @@ class CommandSpace:
                 f"Command bound of {names[k]!r}: low={float(self.low[k])} must be below high={float(self.high[k])}."
             )
         self.names = tuple(names)
+
+    # the population keys a decision vector is split into (TaskSpace: ("command", "terrain"))
+    population_keys: tuple[str, ...] = ("command",)
+
+    @property
+    def command(self) -> CommandSpace:
+        """The velocity-command part of the space: this space itself (a TaskSpace's first dimensions)."""
+        return self
+
+    def split(self, vectors: torch.Tensor) -> dict[str, torch.Tensor]:
+        """Decision vectors [n, dim] as the population's entries: ``{"command": vectors}``."""
+        return {"command": vectors}
+
+    def join(self, population) -> torch.Tensor:
+        """The decision vectors [n, dim] of a population (a TensorDict): its ``command``."""
+        return population.get("command")
 
     @property
     def dim(self) -> int:

@@ -45,7 +45,8 @@ class UniformCommands:
 
 
 class FixedCommands:
-    """The same commands at every reset, one per env: a curriculum's population, a test grid."""
+    """The same commands at every reset, one per env: a curriculum's population, a test grid (or
+    any fixed rows: :class:`~mol_torchrl.task.TerrainTask` takes a population's tiles from one)."""
 
     def __init__(self, commands: torch.Tensor):
         self.commands = torch.as_tensor(commands, dtype=torch.float32)

@@ -1,17 +1,19 @@
-"""The default Rerun layout: command space, objective space, training curves, gait traces."""
+"""The default Rerun layout: command space, objective space, training curves, gait traces; on a
+terrain, the population's tiles in the (type, difficulty) plane too."""
 
 from __future__ import annotations
 
 import rerun.blueprint as rrb
 
 
-def default_blueprint() -> rrb.Blueprint:
+def default_blueprint(terrain: bool = False) -> rrb.Blueprint:
+    populations = [rrb.Spatial3DView(name="Command space (vx, vy, yaw rate)", origin="/command_space"),
+                   rrb.Spatial3DView(name="Objective space", origin="/objective_space")]
+    if terrain:
+        populations.append(rrb.Spatial2DView(name="Terrain space (type, difficulty)", origin="/terrain_space"))
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial3DView(name="Command space (vx, vy, yaw rate)", origin="/command_space"),
-                rrb.Spatial3DView(name="Objective space", origin="/objective_space"),
-            ),
+            rrb.Vertical(*populations),
             rrb.Vertical(
                 rrb.Spatial3DView(name="Robot", origin="/robot"),
                 rrb.Tabs(

@@ -5,6 +5,9 @@
     stream.log_scalars(step, {"reward/total": 0.8})
     stream.log_gait(step, qpos, command, velocity)
 
+On a terrain, ``RerunStream(mode, terrain=env.base_env.terrain)`` draws its heightfield under the
+robots and a population's tiles in the (type, difficulty) plane.
+
 Every call is cheap and never raises: if the viewer goes away (or logging fails), one warning is
 printed and the stream turns itself off, so training goes on.
 """
@@ -23,6 +26,7 @@ from mol_torchrl.curriculum.pareto import front_order
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.viz.blueprint import default_blueprint
 from mol_torchrl.viz.robot import body_poses, geom_archetypes
+from mol_torchrl.viz.terrain import terrain_mesh, tile_points
 
 MODES = ("off", "spawn", "serve", "save:PATH")
 
@@ -69,11 +73,17 @@ class RerunStream:
         space: the command space (for the grid and the bounds).
         model: the MuJoCo model of the robot, for gait traces.
         web_port, grpc_port: ports for ``serve``.
+        terrain: the env's :class:`~mol_torchrl.envs.terrain.Terrain` (None: flat ground): its
+            heightfield is drawn under the robots (static, once; the robots then stand where they
+            walk, not side by side), and populations with ``terrain`` are drawn in the
+            (type, difficulty) plane too, over the grid of tiles.
     """
 
     def __init__(self, mode: str = "off", *, space: CommandSpace | None = None, model: mujoco.MjModel | None = None,
-                 app_id: str = "mol_torchrl", web_port: int | None = None, grpc_port: int | None = None):
+                 app_id: str = "mol_torchrl", web_port: int | None = None, grpc_port: int | None = None,
+                 terrain=None):
         self.mode, self.path = parse_mode(mode)
+        self.terrain = terrain
         self.enabled = self.mode != "off"
         self.space = space or CommandSpace()
         self.objective_space = ObjectiveSpace(self.space.dim, self.space)
@@ -83,7 +93,7 @@ class RerunStream:
         if not self.enabled:
             return
         self.rec = rr.RecordingStream(app_id)
-        blueprint = default_blueprint()
+        blueprint = default_blueprint(terrain=terrain is not None)
         if self.mode == "save":
             self.rec.save(self.path, default_blueprint=blueprint)
         elif self.mode == "spawn":
@@ -115,6 +125,11 @@ class RerunStream:
             c[:, (axis + 1) % 3], c[:, (axis + 2) % 3] = np.cos(theta), np.sin(theta)
             circles.append(c)
         self.rec.log("objective_space/sphere", rr.LineStrips3D(circles, colors=[80, 80, 100], radii=0.003), static=True)
+        if self.terrain is not None:
+            self.rec.log("robot/terrain", terrain_mesh(self.terrain), static=True)
+            points, labels = tile_points(self.terrain)
+            self.rec.log("terrain_space/tiles", rr.Points2D(points, colors=[90, 90, 110], radii=0.01, labels=labels),
+                         static=True)
 
     # ---------------------------------------------------------------- per generation
     @_never_raises
@@ -139,6 +154,9 @@ class RerunStream:
         best = objectives.max(-1).values.cpu().numpy() if objectives is not None else np.ones(len(command))
         radii = 0.015 + 0.03 * np.clip(best, 0, None) / max(float(np.max(best)), 1e-6)
         self.rec.log("command_space/population", rr.Points3D(command, colors=rank_colors(ranks), radii=radii))
+        if self.terrain is not None and "terrain" in population.keys():  # the tasks' tiles, coloured alike
+            tiles = population["terrain"].detach().cpu().float().numpy()
+            self.rec.log("terrain_space/population", rr.Points2D(tiles, colors=rank_colors(ranks), radii=radii * 0.6))
         if fitness is not None and "velocity" in fitness.keys():
             asked = fitness["command"].detach().cpu().float().numpy()
             achieved = fitness["velocity"].detach().cpu().float().numpy()
@@ -210,17 +228,21 @@ class RerunStream:
                         self.rec.log(f"{root}/body{body}/{name}", arch, static=True)
                 self._robots_logged.add(env)
             pos, quat = body_poses(self.model, qpos[i])
-            pos[:, :, 1] += 0.6 * i  # side by side
+            offset = 0.0 if self.terrain is not None else 0.6 * i  # side by side on flat ground
+            pos[:, :, 1] += offset
             for body in geoms:
                 poses = rr.Transform3D.columns(translation=pos[:, body], quaternion=quat[:, body])
                 self.rec.send_columns(f"{root}/body{body}", indexes=times, columns=poses)
             if foot_geoms is not None:
                 feet = self._feet(qpos[i], foot_geoms)
-                feet[:, :, 1] += 0.6 * i
+                feet[:, :, 1] += offset
                 self.rec.log(f"{root}/feet_trajectories", rr.LineStrips3D(np.transpose(feet, (1, 0, 2)), radii=0.004))
                 radius = float(self.model.geom_size[foot_geoms[0], 0])
+                # a foot's height above the ground under it (on a terrain, no offset: its world x, y)
+                ground = 0.0 if self.terrain is None else self.terrain.height_at(feet[:, :, 0], feet[:, :, 1])
+                clearance = feet[:, :, 2] - ground
                 for f in range(feet.shape[1]):
-                    contact = (feet[:, f, 2] < radius + 0.005).astype(float)
+                    contact = (clearance[:, f] < radius + 0.005).astype(float)
                     self.rec.send_columns(f"gait/contacts/env{env}/foot{f}", indexes=times,
                                           columns=rr.Scalars.columns(scalars=contact + 1.2 * f))
             for d, name in enumerate(("vx", "vy", "wz")):
