@@ -6,7 +6,7 @@ import json
 
 import pytest
 import torch
-from rerun.chunk import RrdReader
+from recordings import column, read
 from scripts import load
 
 from mol_torchrl.envs import TerrainConfig
@@ -18,18 +18,6 @@ play = load("recipes/play.py")
 SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "mean_reward_curve", "simulations",
         "eval_curve", "curriculum_curve", "grid_distance_per_command", "terrain_mean_distance_over_draws",
         "terrain_tiles")
-
-
-def read(path):
-    """{entity path: [record batch, ...]} of an .rrd file (as tests/test_viz.py reads them)."""
-    out = {}
-    for chunk in RrdReader(str(path)).stream():
-        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
-    return out
-
-
-def column(batches, name):
-    return [v for b in batches if name in b.schema.names for v in b.column(name).to_pylist()]
 
 
 def rough(out, *args):

@@ -5,7 +5,7 @@ import pytest
 import torch
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-from rerun.chunk import RrdReader
+from recordings import column, read
 from scripts import load
 from tensordict import TensorDict
 from torchrl.envs import Compose, TransformedEnv
@@ -14,22 +14,6 @@ from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace
 from mol_torchrl.envs import QuadrupedEnv
 from mol_torchrl.task import VelocityCommand
 from mol_torchrl.viz import RerunStream, TrackedStates, parse_mode, rank_colors
-
-
-def read(path):
-    """{entity path: [record batch, ...]} of an .rrd file."""
-    out = {}
-    for chunk in RrdReader(str(path)).stream():
-        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
-    return out
-
-
-def column(batches, name):
-    values = []
-    for b in batches:
-        if name in b.schema.names:
-            values.extend(b.column(name).to_pylist())
-    return values
 
 
 def pymoo_front_order(objectives: torch.Tensor) -> np.ndarray:

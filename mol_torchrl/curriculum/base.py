@@ -155,6 +155,18 @@ class Curriculum(abc.ABC):
     def _tell(self, told: TensorDict) -> None:
         """Update from the asked population with its (validated) objectives."""
 
+    def _survival_pool(self, told: TensorDict, parents: TensorDict | None) -> TensorDict:
+        """What a (mu + lambda) survival picks from: the parents, a generation older, then the told
+        offspring at age 0 (their decision vectors, objectives and generation)."""
+        keys = (*self.space.population_keys, "objectives", "generation")
+        offspring = told.select(*keys)
+        offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
+        if parents is None:
+            return offspring
+        older = parents.select(*keys, "age")
+        older["age"] = older["age"] + 1
+        return torch.cat((older, offspring))
+
     def _annotate(self, asked: TensorDict) -> None:  # noqa: B027 (optional hook)
         """Add algorithm-specific entries to a freshly asked population."""
 

@@ -101,14 +101,7 @@ class NSGA2Curriculum(RandomImmigrants, Curriculum):
         return self._with_immigrants(children[:n])
 
     def _tell(self, told: TensorDict) -> None:
-        offspring = told.select(*self.space.population_keys, "objectives", "generation")
-        offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
-        if self.parents is None:
-            pool = offspring
-        else:
-            parents = self.parents.select(*self.space.population_keys, "objectives", "generation", "age")
-            parents["age"] = parents["age"] + 1
-            pool = torch.cat((parents, offspring))
+        pool = self._survival_pool(told, self.parents)
         keep, rank, crowding = rank_and_crowding(
             pool["objectives"], self.population_size, self.generator, backend=self.backend,
             decisions=self.space.join(pool) if self.spread else None,

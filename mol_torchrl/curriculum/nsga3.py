@@ -113,14 +113,7 @@ class NSGA3Curriculum(Curriculum):
         return children[:n]
 
     def _tell(self, told: TensorDict) -> None:
-        offspring = told.select(*self.space.population_keys, "objectives", "generation")
-        offspring["age"] = torch.zeros(offspring.shape[0], dtype=torch.int64, device=self.device)
-        if self.parents is None:
-            pool = offspring
-        else:
-            parents = self.parents.select(*self.space.population_keys, "objectives", "generation", "age")
-            parents["age"] = parents["age"] + 1
-            pool = torch.cat((parents, offspring))
+        pool = self._survival_pool(told, self.parents)
         keep, rank, niche = reference_direction_survival(
             pool["objectives"], self.population_size, self.reference_directions, self.normalization,
             self.generator, backend=self.backend,
