@@ -5,6 +5,7 @@ import os
 import shutil
 import signal
 import socket
+import time
 from pathlib import Path
 
 import numpy as np
@@ -26,29 +27,43 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float = 75) -> Path:
+def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float = 120) -> Path:
     """Open ``url`` in headless Chromium and capture the page until ``shows`` (the screenshot's
     path) is true or ``timeout_s`` has passed; the last capture stays at ``path``. The 43 MB wasm
-    viewer loads for tens of seconds, and a capture of its software-rendered canvas takes up to 15 s
-    here: a slow machine gets more time, not a false failure."""
+    viewer shows its canvas once it has started (the page's own ``show_canvas``), a few seconds to
+    tens of seconds on a loaded machine; the data then streams in, and a capture of the
+    software-rendered canvas takes up to 15 s here: captures go on until the deadline, so a slow
+    machine gets more time, not a false failure."""
+    deadline = time.monotonic() + timeout_s
     with playwright.sync_playwright() as p:
         browser = p.chromium.launch(
             executable_path=CHROMIUM,
             args=["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run"],
+                  "--disable-background-networking", "--disable-component-update", "--disable-sync", "--no-first-run",
+                  # nothing beyond this machine (the page links web fonts, the viewer fetches examples)
+                  "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1"],
         )
         page = browser.new_page(viewport={"width": 1600, "height": 900})
         page.goto(url)
-        page.wait_for_timeout(25_000)
-        for _ in range(int((timeout_s - 25) // 5) - 1):
-            page.screenshot(path=str(path))
-            if shows(path):
-                break
-            page.wait_for_timeout(5_000)
-        else:
+        page.wait_for_selector("#the_canvas_id.visible", state="attached", timeout=timeout_s * 1000)
+        page.screenshot(path=str(path))
+        while not shows(path) and time.monotonic() < deadline:
+            page.wait_for_timeout(2_000)
             page.screenshot(path=str(path))
         browser.close()
     return path
+
+
+def wait_for_port(port: int, timeout_s: float = 60) -> None:
+    """Return once something listens on ``port`` on localhost (a server just started)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        with socket.socket() as s:
+            if s.connect_ex(("127.0.0.1", port)) == 0:
+                return
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"nothing listens on port {port} after {timeout_s} s")
+        time.sleep(0.1)
 
 
 def population_pixels(shot: Path, colours: np.ndarray) -> int:
@@ -100,7 +115,6 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     .rrd file as a user replays it, opens on a timeline where the population shows."""
     import subprocess
     import sys
-    import time
 
     recording = tmp_path / "run.rrd"
     # the recipe's main, in this process (an interpreter's imports cost more than the run)
@@ -115,7 +129,7 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     colours = logged_population_colours(recording)
     assert len(colours) == 8  # smoke: a population of 8
     try:
-        time.sleep(3)
+        wait_for_port(web), wait_for_port(grpc)
         url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy"
         shot = screenshot(url, tmp_path / "replay.png", lambda shot: population_pixels(shot, colours) > 30)
     finally:

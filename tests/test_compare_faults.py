@@ -1,14 +1,13 @@
 """recipes/compare.py's trials, on a real local Ray and under faults: a rerun skips finished
 trials and retries crashed ones; a two-trial grid gives the same numbers on Ray as on the local
-backend; a trial process killed mid-run is resumed from its checkpoint and ends with the metrics
-of an uninterrupted run, on the local backend and on Ray; a Ray worker killed mid-trial loses no
-finished trial (Ray retries the task, which skips finished trials and resumes the killed one; the
-trial's process dies with its worker rather than living on).
+backend, with one of its Ray workers killed mid-trial (Ray retries the task, which resumes the trial
+from its checkpoint; the trial's process dies with its worker rather than living on); a trial
+process killed mid-run on the local backend is resumed from its checkpoint and ends with the
+metrics of an uninterrupted run.
 
 The tests share one uninterrupted run of the grid and one local Ray (each costs tens of seconds
 on 2 cores): they run in one xdist group, so in one worker, where module fixtures are made once."""
 
-import json
 import os
 import shutil
 import signal
@@ -26,7 +25,7 @@ compare = load("recipes/compare.py")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-TRIAL_ARGS = "--episode-steps 30 --total-simulations 64 --threads 1"
+TRIAL_ARGS = "--episode-steps 30 --total-simulations 64 --eval-every 2 --threads 1"
 SAME = ("grid_mean_distance", "mean_reward_curve", "eval_curve", "population_mean_distance", "simulations")
 
 
@@ -40,14 +39,19 @@ def pids(pattern: str) -> list[int]:
     return [int(p) for p in found if int(p) != os.getpid()]
 
 
-def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: float = 300) -> None:
-    """SIGKILL the processes matching ``pattern`` once ``trial`` has a checkpoint (and no metrics)."""
+def parent(pid: int) -> int:
+    return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
+
+
+def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: float = 300, parents=False) -> None:
+    """SIGKILL the processes matching ``pattern`` (or, with ``parents``, the processes that started
+    them: the trial's Ray worker) once ``trial`` has a checkpoint and no metrics."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         if CheckpointRotation(trial / "checkpoints", keep_last=2).latest() is not None:
             if not (trial / "metrics.json").exists():
                 for pid in pids(pattern):
-                    os.kill(pid, signal.SIGKILL)
+                    os.kill(parent(pid) if parents else pid, signal.SIGKILL)
                     killed.append(pid)
             return
         time.sleep(0.05)
@@ -80,19 +84,6 @@ def local_ray():
 
 
 @pytest.mark.xdist_group("ray")
-def test_a_grid_on_ray_gives_the_local_backends_numbers(tmp_path, uninterrupted, local_ray):
-    reference_out, local = uninterrupted
-    assert len(local) == 2
-    assert (reference_out / "report.md").read_text().startswith("# Comparison")
-    for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
-        assert (reference_out / "figures" / name).is_file()
-    # both trials at once: a trial of one MuJoCo thread needs one CPU
-    on_ray = compare.main([*grid(tmp_path, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
-    assert per_seed(on_ray) == per_seed(local)
-    assert per_seed(local)[0]["grid_mean_distance"] != per_seed(local)[1]["grid_mean_distance"]  # the seeds differ
-
-
-@pytest.mark.xdist_group("ray")
 def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path, uninterrupted):
     reference_out, first = uninterrupted
     shutil.copytree(reference_out / "trials", tmp_path / "trials")
@@ -101,6 +92,10 @@ def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path, uninte
     stamp = finished.stat().st_mtime_ns
     crashed = tmp_path / "trials" / "nsga2-nominal-seed1" / "metrics.json"
     crashed.unlink()  # as if the trial had died before finishing
+    assert (reference_out / "report.md").read_text().startswith("# Comparison")
+    for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
+        assert (reference_out / "figures" / name).is_file()
+    assert per_seed(first)[0]["grid_mean_distance"] != per_seed(first)[1]["grid_mean_distance"]  # the seeds differ
     partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
     assert per_seed(partial) == {0: per_seed(first)[0]} and not crashed.exists()
     assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
@@ -126,23 +121,21 @@ def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, e
         assert trials[0]["metrics"][key] == expected[key], key
 
 
-@pytest.mark.xdist_group("ray")  # it kills Ray workers by name: no other Ray test beside it
-def test_a_killed_ray_worker_loses_no_finished_trial(tmp_path, uninterrupted, expected, local_ray):
+@pytest.mark.xdist_group("ray")  # it kills a Ray worker: no other Ray test beside it
+def test_a_grid_on_ray_gives_the_local_numbers_with_a_worker_killed(tmp_path, uninterrupted, local_ray):
+    """The grid's two trials as Ray tasks at once; the Ray worker running seed 0 is SIGKILLed once
+    its trial has a checkpoint. Ray retries that task, which resumes the trial; both trials end with
+    the uninterrupted local run's metrics, and the killed trial's process died with its worker."""
     out = tmp_path / "ray"
-    finished = out / "trials" / "nsga2-nominal-seed1"
-    shutil.copytree(uninterrupted[0] / "trials" / finished.name, finished)  # a finished trial, before the faulty run
-    stamp = (finished / "metrics.json").stat().st_mtime_ns
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
     # a generous deadline: a local Ray can take minutes to start on a loaded 2-core machine
-    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, "ray::run_trial", killed, 1800))
+    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed, 1800, True))
     watcher.start()
-    trials = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray"])
+    # both trials at once: a trial of one MuJoCo thread needs one CPU
+    on_ray = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
     watcher.join()
     assert killed, "no Ray worker was killed"
-    assert (finished / "metrics.json").stat().st_mtime_ns == stamp  # the finished trial was not run again
-    by_seed = {t["seed"]: t["metrics"] for t in trials}
-    for key in SAME:
-        assert by_seed[0][key] == expected[key], key
-    assert json.loads((finished / "metrics.json").read_text())["simulations"] == 64
+    assert "resumed from" in (out / "trials" / "nsga2-nominal-seed0.log").read_text()  # the retried task went on
+    assert per_seed(on_ray) == per_seed(uninterrupted[1])
     assert not pids(f"--out {trial}")  # no orphan left running

@@ -49,6 +49,15 @@ class RandomPolicy:
         return td.set("action", action).set("age", age + 1)
 
 
+class SameActionsPolicy(RandomPolicy):
+    """RandomPolicy's actions for one env batch, the same in every worker of a ParallelEnv."""
+
+    def __call__(self, td):
+        action = torch.rand(*td.batch_size[1:], 12, generator=self.generator) * 2 - 1
+        age = td.get("age", torch.zeros(*td.batch_size, 1))
+        return td.set("action", action.expand(*td.batch_size, 12).clone()).set("age", age + 1)
+
+
 def assert_same_data(a, b):
     keys = sorted(a.keys(True, True), key=str)
     assert keys == sorted(b.keys(True, True), key=str)
@@ -146,15 +155,15 @@ def test_collectors_equal_torchrls_path_with_a_reset_at_each_iteration(source):
 
 
 def test_a_parallel_env_of_fast_envs_equals_one_of_torchrls():
-    data = {}
-    for fast in (True, False):
-        env = ParallelEnv(2, [partial(make_env, fast, "uniform", 0), partial(make_env, fast, "uniform", 1)],
-                          mp_start_method="spawn")
-        env.set_seed(0)
-        data[fast] = env.rollout(30, RandomPolicy(), break_when_any_done=False)
-        env.close()
-    assert data[True]["next", "done"].sum() >= 20
-    assert_same_data(data[True], data[False])
+    """One ParallelEnv (two spawned workers, each an interpreter that imports torch and MuJoCo)
+    whose first worker takes the fast path and second TorchRL's, on the same seeds and actions:
+    the two workers' rollouts are equal."""
+    env = ParallelEnv(2, [partial(make_env, True, "uniform", 0), partial(make_env, False, "uniform", 0)],
+                      mp_start_method="spawn")
+    data = env.rollout(30, SameActionsPolicy(), break_when_any_done=False)  # no set_seed: it would seed them apart
+    env.close()
+    assert data[0]["next", "done"].sum() >= 20
+    assert_same_data(data[0], data[1])
 
 
 @pytest.mark.parametrize("extra", [(StepCounter,), (RewardSum,), (StepCounter, RewardSum)])

@@ -1,17 +1,22 @@
 """The mujoco-warp backend, on Warp's CPU device (slow: the first step compiles for about half a
 minute, then kernels are cached under ~/.cache/warp). Skipped where the ``warp`` extra is missing."""
 
+import importlib.util
+
 import numpy as np
 import pytest
 import torch
+from scripts import load
 from torchrl.envs.utils import check_env_specs
 
-pytest.importorskip("mujoco_warp")
-pytest.importorskip("warp")
-
-from scripts import load
-
 from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
+
+pytestmark = [
+    pytest.mark.skipif(importlib.util.find_spec("mujoco_warp") is None or importlib.util.find_spec("warp") is None,
+                       reason="mujoco-warp is not installed (pip install '.[warp]')"),
+    # one worker imports mujoco_warp (seconds) and compiles the kernels for the module's pair of envs
+    pytest.mark.xdist_group("warp"),
+]
 
 # float32 (warp) against float64 (MuJoCo C) over 50 control steps (1 s, 200 physics steps) of
 # gait-like targets, one robot falling: measured max gap 4.7e-6 here; contacts can amplify
