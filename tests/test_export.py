@@ -25,6 +25,7 @@ ort = pytest.importorskip("onnxruntime")
 ROOT = Path(__file__).resolve().parents[1]
 export = load("recipes/export.py")
 ppo_mol = load("recipes/ppo_mol.py")
+pytestmark = pytest.mark.xdist_group("export")  # one worker trains and exports the module's run
 
 
 @pytest.fixture(scope="module")

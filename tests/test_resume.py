@@ -71,6 +71,7 @@ def finished(tmp_path_factory) -> Path:
     return out
 
 
+@pytest.mark.xdist_group("resumed")  # one worker makes the module's two reference runs
 def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path, longer, finished):
     shutil.copytree(finished, tmp_path / "extended")
     extended = ppo_mol.main(["--out", str(tmp_path / "extended"), "--resume", "--total-simulations", "64"])
@@ -88,6 +89,7 @@ def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
     assert "holds no checkpoint" in refused(capsys, ["--out", str(tmp_path / "empty"), "--resume"])
 
 
+@pytest.mark.xdist_group("resumed")  # one worker makes the module's two reference runs
 def test_a_corrupt_latest_checkpoint_falls_back_to_the_previous_one(tmp_path, longer, finished):
     run = tmp_path / "run"
     shutil.copytree(finished, run)
