@@ -43,19 +43,19 @@ class RandomPolicy:
     def __init__(self, seed: int = 0):
         self.generator = torch.Generator().manual_seed(seed)
 
+    def actions(self, batch_size: torch.Size) -> torch.Tensor:
+        return torch.rand(*batch_size, 12, generator=self.generator) * 2 - 1
+
     def __call__(self, td):
-        action = torch.rand(*td.batch_size, 12, generator=self.generator) * 2 - 1
         age = td.get("age", torch.zeros(*td.batch_size, 1))
-        return td.set("action", action).set("age", age + 1)
+        return td.set("action", self.actions(td.batch_size)).set("age", age + 1)
 
 
 class SameActionsPolicy(RandomPolicy):
     """RandomPolicy's actions for one env batch, the same in every worker of a ParallelEnv."""
 
-    def __call__(self, td):
-        action = torch.rand(*td.batch_size[1:], 12, generator=self.generator) * 2 - 1
-        age = td.get("age", torch.zeros(*td.batch_size, 1))
-        return td.set("action", action.expand(*td.batch_size, 12).clone()).set("age", age + 1)
+    def actions(self, batch_size: torch.Size) -> torch.Tensor:
+        return super().actions(batch_size[1:]).expand(*batch_size, 12).clone()
 
 
 def assert_same_data(a, b):

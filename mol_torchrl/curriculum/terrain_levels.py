@@ -34,6 +34,7 @@ from tensordict import TensorDict
 
 from mol_torchrl.curriculum.archive import CommandArchive
 from mol_torchrl.curriculum.base import Curriculum, td_or_none, to_state
+from mol_torchrl.curriculum.objective_space import objective_space_for
 from mol_torchrl.curriculum.terrain_uniform import check_task_space
 from mol_torchrl.task.task_space import TaskSpace
 
@@ -83,8 +84,8 @@ class TerrainLevelsCurriculum(Curriculum):
                  tile_size: float = 8.0, episode_seconds: float = 8.0, initial_max_level: int = INITIAL_MAX_LEVEL,
                  seed: int | None = None, device: torch.device | str = "cpu"):
         space = check_task_space(space, "terrain-levels")
-        super().__init__(space, population_size, num_objectives=num_objectives or space.command.dim + 2, seed=seed,
-                         device=device)
+        num_objectives = num_objectives or objective_space_for(space).num_objectives
+        super().__init__(space, population_size, num_objectives=num_objectives, seed=seed, device=device)
         for name, value in (("tile_size", tile_size), ("episode_seconds", episode_seconds)):
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}={value!r}: expected a finite number > 0.")

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import torch
 
+from mol_torchrl.curriculum.objective_space import objective_space_for
 from mol_torchrl.curriculum.uniform import RandomCurriculum
 from mol_torchrl.task.task_space import TaskSpace
 
@@ -44,7 +45,8 @@ class TerrainUniformCurriculum(RandomCurriculum):
 
     def __init__(self, space: TaskSpace, population_size: int = 50, *, num_objectives: int | None = None, **kwargs):
         space = check_task_space(space, "terrain-uniform")
-        super().__init__(space, population_size, num_objectives=num_objectives or space.command.dim + 2, **kwargs)
+        num_objectives = num_objectives or objective_space_for(space).num_objectives
+        super().__init__(space, population_size, num_objectives=num_objectives, **kwargs)
 
     def _ask(self) -> torch.Tensor:
         n, space = self.population_size, self.space

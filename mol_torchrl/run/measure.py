@@ -54,20 +54,19 @@ def evaluation_due(run: Run, rollout: Rollout, finished: bool) -> bool:
     return bool(every) and (finished or rollout.last_of_generation and (rollout.generation + 1) % every == 0)
 
 
-def flat_tiles(run: Run, count: int) -> torch.Tensor | None:
-    """``count`` flat tiles (type 0, difficulty 0) on a terrain scenario; None on flat ground."""
-    return None if run.cfg.env.terrain(run.cfg.seed) is None else torch.zeros(count, 2)
+def flat_tiles(terrain, count: int) -> torch.Tensor | None:
+    """``count`` flat tiles (type 0, difficulty 0) on a terrain; None on flat ground (no terrain)."""
+    return None if terrain is None else torch.zeros(count, 2)
 
 
 def evaluate_grid(run: Run, simulations: int, generation: int) -> dict:
     """The deterministic policy on the 125-grid: mean distance and falls (a point of the curve); on a
     terrain, the grid on flat ground and the training curve's terrain set (``terrain_distance``,
     ``terrain_falls``)."""
-    commands = command_grid(run.space)
-    grid = evaluate(run.policy, run.eval_env, commands, terrain=flat_tiles(run, len(commands)))
+    commands, terrain = command_grid(run.space), run.cfg.env.terrain(run.cfg.seed)
+    grid = evaluate(run.policy, run.eval_env, commands, terrain=flat_tiles(terrain, len(commands)))
     point = {"simulations": simulations, "generation": generation,
              "grid_distance": float(grid["distance"].mean()), "grid_falls": int(grid["fell"].sum())}
-    terrain = run.cfg.env.terrain(run.cfg.seed)
     if terrain is not None:
         tasks = training_terrain_tasks(len(terrain.types), run.space)
         on_terrain = evaluate(run.policy, run.eval_env, tasks["command"], terrain=tasks["terrain"])
@@ -90,12 +89,14 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
     population = run.curriculum.population()
     terrain = cfg.env.terrain(cfg.seed)
     tasks = None if terrain is None else terrain_tasks(len(terrain.types), space)
+    commands = command_grid(space)
     draws, eval_physics, terrain_draws = [], [], []
     for draw in range(cfg.io.eval_draws):
         eval_env = make_env(cfg, eval_env_size(cfg, space), seed=eval_draw_seed(cfg.seed, draw))
-        grid_k = evaluate(run.policy, eval_env, command_grid(space), terrain=flat_tiles(run, len(command_grid(space))))
+        grid_k = evaluate(run.policy, eval_env, commands, terrain=flat_tiles(terrain, len(commands)))
+        # a population over a task space holds its tiles (``terrain``); over a command space none
         draws.append((grid_k, evaluate(run.policy, eval_env, population["command"],
-                                       terrain=population.get("terrain", None) if tasks is not None else None)))
+                                       terrain=population.get("terrain", None))))
         if tasks is not None:
             terrain_draws.append(evaluate(run.policy, eval_env, tasks["command"], terrain=tasks["terrain"]))
         eval_physics.append(eval_env.base_env.physics_seconds)
@@ -114,7 +115,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         grid_falls_draws=[int(g["fell"].sum()) for g, _ in draws],
         eval_draw_seeds=[eval_draw_seed(cfg.seed, k) for k in range(cfg.io.eval_draws)],
         grid_mean_distance=float(grid["distance"].mean()),
-        standing_still_distance=float(command_grid(space).norm(dim=-1).mean()),
+        standing_still_distance=float(commands.norm(dim=-1).mean()),
         population_mean_distance=float(pop_eval["distance"].mean()),
         quadrant_density=float(quadrant_density(population["command"], space)),
         grid_falls=int(grid["fell"].sum()),
