@@ -6,6 +6,30 @@ import torch
 os.environ.setdefault("MUJOCO_GL", "egl")
 torch.set_num_threads(1)  # MuJoCo's pool owns the cores; torch ops here are tiny
 
+ALL_CORES = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
+SHARE = ALL_CORES  # this worker's share of the cores (set in pytest_configure)
+
+
+def pytest_configure(config):
+    """Under xdist, each worker gets its own share of this process's cores (on 2 cores: one each),
+    and so does everything it starts: a run's "all cores" (its CPU affinity) is then its worker's
+    share. Unpinned, two workers' runs each spread MuJoCo's pool and PPO over every core, and the
+    oversubscribed pools cost 17-25 % more time (the smoke runs of tests/test_recipe.py, -n 2).
+    Tests marked ``parallel`` start parallel work of their own and get every core."""
+    global SHARE
+    config.addinivalue_line("markers", "parallel: the test starts parallel work of its own (a browser, a Ray "
+                                       "cluster, trials or env workers at once): it runs on every core")
+    worker, count = os.environ.get("PYTEST_XDIST_WORKER"), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
+    if worker is not None and ALL_CORES is not None and 2 <= count <= len(ALL_CORES):
+        SHARE = ALL_CORES[int(worker.removeprefix("gw")) % count::count]
+
+
+@pytest.hookimpl(tryfirst=True)  # before the test's fixtures are set up
+def pytest_runtest_setup(item):
+    """Each test (its fixtures included) on its worker's share of the cores, a ``parallel`` one on all."""
+    if ALL_CORES is not None:
+        os.sched_setaffinity(0, ALL_CORES if item.get_closest_marker("parallel") else SHARE)
+
 
 @pytest.fixture
 def rng():

@@ -1,9 +1,7 @@
 """A real browser: serve the Rerun web viewer on localhost, open it in headless Chromium, and
 check the screenshot shows the population view (its Pareto-rank colours)."""
 
-import os
 import shutil
-import signal
 import socket
 import time
 from pathlib import Path
@@ -54,18 +52,6 @@ def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float 
     return path
 
 
-def wait_for_port(port: int, timeout_s: float = 60) -> None:
-    """Return once something listens on ``port`` on localhost (a server just started)."""
-    deadline = time.monotonic() + timeout_s
-    while True:
-        with socket.socket() as s:
-            if s.connect_ex(("127.0.0.1", port)) == 0:
-                return
-        if time.monotonic() > deadline:
-            raise TimeoutError(f"nothing listens on port {port} after {timeout_s} s")
-        time.sleep(0.1)
-
-
 def population_pixels(shot: Path, colours: np.ndarray) -> int:
     """Pixels of the population's colours (as logged: rank, then crowding within the front) in the
     top-left (command-space) view of a rendered UI (not a blank loading screen)."""
@@ -92,6 +78,7 @@ def logged_population_colours(recording: Path) -> np.ndarray:
     return np.array([[(c >> 24) & 255, (c >> 16) & 255, (c >> 8) & 255] for c in packed])
 
 
+@pytest.mark.parallel
 @pytest.mark.xdist_group("browser")  # one headless Chromium at a time
 def test_web_viewer_shows_the_population(tmp_path):
     stream = RerunStream("serve", web_port=free_port(), grpc_port=free_port())
@@ -109,31 +96,28 @@ def test_web_viewer_shows_the_population(tmp_path):
     assert population_pixels(shot, colours) > 200, f"too few of the population's pixels in command space ({shot})"
 
 
+@pytest.mark.parallel
 @pytest.mark.xdist_group("browser")  # one headless Chromium at a time
 def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
-    """A recording saved by an actual training run (the recipe's smoke preset), served from its
-    .rrd file as a user replays it, opens on a timeline where the population shows."""
-    import subprocess
-    import sys
+    """A recording saved by an actual training run (the recipe's smoke preset), replayed from its
+    .rrd file into a web viewer, opens on a timeline where the population shows. The file is
+    served by the SDK (``log_file_from_path``) as RerunStream serves a live run: the ``rerun``
+    CLI serving a file keeps a core busy while it runs (rerun 0.41: 21 CPU-s in its first 21 s,
+    with no viewer attached), which slowed this test's captures twofold."""
+    import rerun as rr
 
     recording = tmp_path / "run.rrd"
     # the recipe's main, in this process (an interpreter's imports cost more than the run)
     load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "run"),
                                      "--rerun", f"save:{recording}"])
-    web, grpc = free_port(), free_port()
-    rerun = Path(sys.executable).with_name("rerun")
-    # its own session: the entry point starts the viewer binary as a child, and both must go
-    server = subprocess.Popen([str(rerun), "--serve-web", "--web-viewer-port", str(web), "--port", str(grpc),
-                               str(recording)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                              start_new_session=True)
     colours = logged_population_colours(recording)
     assert len(colours) == 8  # smoke: a population of 8
-    try:
-        wait_for_port(web), wait_for_port(grpc)
-        url = f"http://127.0.0.1:{web}/?url=rerun%2Bhttp://127.0.0.1:{grpc}/proxy"
-        shot = screenshot(url, tmp_path / "replay.png", lambda shot: population_pixels(shot, colours) > 30)
-    finally:
-        os.killpg(server.pid, signal.SIGKILL)
-        server.wait()
+    replay, web = rr.RecordingStream("replay"), free_port()
+    uri = replay.serve_grpc(grpc_port=free_port())
+    rr.serve_web_viewer(web_port=web, open_browser=False, connect_to=uri)
+    replay.log_file_from_path(recording)
+    replay.flush()
+    shot = screenshot(f"http://127.0.0.1:{web}/?url={uri}", tmp_path / "replay.png",
+                      lambda shot: population_pixels(shot, colours) > 30)
     # 8 small points: tens of pixels (a replay opened on a timeline without them shows none)
     assert population_pixels(shot, colours) > 30, f"the population does not show in command space ({shot})"

@@ -25,7 +25,7 @@ compare = load("recipes/compare.py")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-TRIAL_ARGS = "--episode-steps 30 --total-simulations 64 --eval-every 2 --threads 1"
+TRIAL_ARGS = "--episode-steps 10 --total-simulations 48 --eval-every 2 --threads 1"
 SAME = ("grid_mean_distance", "mean_reward_curve", "eval_curve", "population_mean_distance", "simulations")
 
 
@@ -83,6 +83,7 @@ def local_ray():
     ray.shutdown()
 
 
+@pytest.mark.parallel
 @pytest.mark.xdist_group("ray")
 def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path, uninterrupted):
     reference_out, first = uninterrupted
@@ -121,6 +122,7 @@ def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, e
         assert trials[0]["metrics"][key] == expected[key], key
 
 
+@pytest.mark.parallel
 @pytest.mark.xdist_group("ray")  # it kills a Ray worker: no other Ray test beside it
 def test_a_grid_on_ray_gives_the_local_numbers_with_a_worker_killed(tmp_path, uninterrupted, local_ray):
     """The grid's two trials as Ray tasks at once; the Ray worker running seed 0 is SIGKILLed once

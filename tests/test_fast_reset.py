@@ -154,6 +154,7 @@ def test_collectors_equal_torchrls_path_with_a_reset_at_each_iteration(source):
     assert_same_generators(batches[True, "env"], batches[False, "env"])
 
 
+@pytest.mark.parallel
 def test_a_parallel_env_of_fast_envs_equals_one_of_torchrls():
     """One ParallelEnv (two spawned workers, each an interpreter that imports torch and MuJoCo)
     whose first worker takes the fast path and second TorchRL's, on the same seeds and actions:
@@ -224,6 +225,7 @@ if __name__ == "__main__":
 '''
 
 
+@pytest.mark.parallel
 def test_a_multi_sync_collector_of_fast_envs_collects_and_exits_promptly(tmp_path):
     """TorchRL 0.14.1's MultiSyncCollector creates a SharedMemWeightSyncScheme of its own, which it
     does not shut down; its __del__ at interpreter exit then waits forever on a thread that can no

@@ -282,6 +282,7 @@ def compiled_against_eager(batch, calls):
     return skipped, graphs, counters["stats"]["unique_graphs"], loss, eager_loss
 
 
+@pytest.mark.parallel
 # Dynamo's first use in a process costs tens of seconds of set-up: the two compiled tests pay it once, in one worker
 @pytest.mark.xdist_group("compile")
 def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
@@ -295,6 +296,7 @@ def test_compiled_update_skipping_guards_after_warm_up_tracks_the_eager_one():
         torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
 
 
+@pytest.mark.parallel
 @pytest.mark.xdist_group("compile")
 def test_two_minibatch_sizes_compile_in_the_first_call_then_run_guard_free(monkeypatch):
     """The recipe's batches split into minibatches of two sizes (10 and 8 here): the first call

@@ -32,6 +32,7 @@ def test_check_env_specs(num_envs):
     check_env_specs(make_env(num_envs))
 
 
+@pytest.mark.parallel
 def test_check_env_specs_inside_a_parallel_env_and_commands_through_the_state():
     # spawn: a fork of a process whose OpenMP pool exists (PPO ran in this process) can hang in the child
     penv = ParallelEnv(2, [partial(make_env, 3, 0), partial(make_env, 3, 1)], mp_start_method="spawn")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import torch
@@ -12,7 +11,7 @@ from torchrl.envs import EnvBase
 
 from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.config import QuadrupedConfig
-from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, make_simulator
+from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, available_cores, make_simulator
 from mol_torchrl.envs.robots import Robot, load_robot, resolve
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.terrain import TerrainConfig, generate_terrain
@@ -67,7 +66,7 @@ class QuadrupedEnv(EnvBase):
             (:class:`~mol_torchrl.envs.terrain.TerrainConfig`, cpu backend); default
             ``QuadrupedConfig()``, whose ``action_scale`` and ``fall_height`` are the robot's.
             ``env.config`` holds it resolved.
-        nthread: threads of MuJoCo's pool (default: all cores; cpu backend only).
+        nthread: threads of MuJoCo's pool (default: all cores this process may use; cpu backend only).
         **legacy: the keywords of the config and the robot the env took before ``config`` and
             ``robot`` held them (``control_period=0.1``, ``model_path=...``): deprecated, they warn.
 
@@ -143,7 +142,7 @@ class QuadrupedEnv(EnvBase):
         self.nominal_height = self.robot.nominal_height or self.quadruped.nominal_height
         self.backend = backend
         self.sim = make_simulator(backend, self.quadruped, num_envs, self.scenario, self.config, device=self.device,
-                                  seed=seed, nthread=os.cpu_count() if nthread is None else nthread)
+                                  seed=seed, nthread=available_cores() if nthread is None else nthread)
         self._make_specs()
 
     # ---------------------------------------------------------------- specs

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,6 +23,7 @@ from mol_torchrl.collectors import CurriculumCollector
 from mol_torchrl.curriculum import CURRICULA, TERRAIN_CURRICULA, Curriculum, objective_space_for, parse_curriculum
 from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.envs import FastResetEnv, QuadrupedConfig, QuadrupedEnv, Robustness
+from mol_torchrl.envs.physics import available_cores
 from mol_torchrl.metrics import command_grid, training_terrain_tasks
 from mol_torchrl.ppo import PPOUpdate, collection_policy, make_actor_critic, make_advantage, make_loss
 from mol_torchrl.run.config import Config
@@ -185,6 +185,6 @@ def build(cfg: Config) -> Run:
                             **({"logger": logger} if cfg.io.logger == "csv" else {}))  # csv: its counters
     update = PPOUpdate(loss_module, advantage, optim, epochs=ppo.updates_per_rollout, minibatches=ppo.minibatches,
                        max_grad_norm=ppo.max_grad_norm, compile=ppo.compile,
-                       threads=env_cfg.threads or os.cpu_count())  # PPO takes the cores MuJoCo's pool leaves idle
+                       threads=env_cfg.threads or available_cores())  # PPO takes the cores MuJoCo's pool leaves idle
     return Run(cfg, out, space, curriculum, env, eval_env, actor, policy, norm, update, optim, collector, checkpoint,
                logger, stream, progress, rollouts_total)

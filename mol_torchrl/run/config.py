@@ -115,7 +115,7 @@ class EnvSettings:
     control_period: float = 0.02  # seconds per control step, a multiple of 0.005 (the paper: 0.1)
     backend: Literal["cpu", "warp"] = "cpu"  # physics: cpu (MuJoCo's mujoco.batch) | warp (mujoco-warp on --device)
     device: str = "cpu"  # cpu | cuda[:N]: where tensors live (networks, curriculum, transform; warp's physics)
-    threads: int = 0  # MuJoCo's threads and PPO's (0: all cores); MuJoCo's results do not depend on it, PPO's may
+    threads: int = 0  # MuJoCo's and PPO's threads (0: the cores this process may use); PPO's results may depend on it
     friction: Range = ()  # sim-to-real, training env only: "low,high", friction scaled by U(low, high) per env at reset
     added_mass: Range = ()  # "low,high": kg added to the base per env at reset (negative low: --added-mass=-1,2)
     push_every: int = 0  # control steps between horizontal velocity kicks of the base (0: none)
@@ -155,7 +155,7 @@ class EnvSettings:
         _owned("episode_steps", self.episode_steps, lambda: QuadrupedConfig(episode_steps=self.episode_steps))
         _expect("episode_steps", self.episode_steps, self.episode_steps >= 2, ">= 2 (a rollout needs a next step)")
         _owned("control_period", self.control_period, lambda: QuadrupedConfig(control_period=self.control_period))
-        _expect("threads", self.threads, self.threads >= 0, ">= 0 (0: all cores)")
+        _expect("threads", self.threads, self.threads >= 0, ">= 0 (0: the cores this process may use)")
         _expect("device", self.device, _device_type(self.device) in ("cpu", "cuda"), "cpu or cuda[:N]")
         _expect("device", self.device,
                 self.backend == "warp" or _device_type(self.device) != "cuda" or torch.cuda.is_available(),

@@ -9,7 +9,7 @@ import torch
 from mol_torchrl.envs.config import QuadrupedConfig
 from mol_torchrl.envs.model import QuadrupedModel
 from mol_torchrl.envs.physics.base import COLUMNS, FEATURES, Simulator
-from mol_torchrl.envs.physics.cpu import QuadrupedSim
+from mol_torchrl.envs.physics.cpu import QuadrupedSim, available_cores
 from mol_torchrl.envs.scenarios import Scenario
 
 BACKENDS = ("cpu", "warp")
@@ -27,4 +27,4 @@ def make_simulator(backend: str, model: QuadrupedModel, num_envs: int, scenario:
     raise ValueError(f"backend={backend!r}; expected one of {BACKENDS}.")
 
 
-__all__ = ["BACKENDS", "COLUMNS", "FEATURES", "QuadrupedSim", "Simulator", "make_simulator"]
+__all__ = ["BACKENDS", "COLUMNS", "FEATURES", "QuadrupedSim", "Simulator", "available_cores", "make_simulator"]

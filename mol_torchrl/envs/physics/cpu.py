@@ -16,6 +16,7 @@ if asked, the height scan around the base, the same way, for all simulations and
 
 from __future__ import annotations
 
+import os
 import time
 
 import mujoco
@@ -61,12 +62,21 @@ def _sensor_gather(model: QuadrupedModel) -> tuple[np.ndarray, np.ndarray, np.nd
     return gather, sign, offset
 
 
+def available_cores() -> int:
+    """What "all cores" means for this process: the cores its CPU affinity allows (what taskset, a
+    cgroup cpuset or a batch scheduler's allocation leave it), not every core of the machine."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # no affinity on this platform (macOS, Windows)
+        return os.cpu_count() or 1
+
+
 class QuadrupedSim(Simulator):
     """The CPU backend: MuJoCo's ``mujoco.batch.Batch`` on a thread pool, features from sensors.
 
     Args:
         model, num_envs, scenario, config: see :class:`Simulator`.
-        nthread: threads of MuJoCo's pool (0: all cores).
+        nthread: threads of MuJoCo's pool (0: :func:`available_cores`).
         seed: seed of the reset noise (numpy's generator).
     """
 
@@ -78,7 +88,7 @@ class QuadrupedSim(Simulator):
         super().__init__(model, num_envs, scenario, config)
         # persistent: one MjData per simulation, so that the sensors computed at the end of a step
         # (stage VEL) are where the next step starts from, at no extra cost
-        self.batch = Batch(model.mj, num_envs, nthread, persistent=True)
+        self.batch = Batch(model.mj, num_envs, nthread or available_cores(), persistent=True)
         self.qpos = self.batch.bind("qpos")
         self.qvel = self.batch.bind("qvel")
         self.ctrl = self.batch.bind("ctrl")
