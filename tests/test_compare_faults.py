@@ -1,9 +1,9 @@
-"""recipes/compare.py's trials, on a real local Ray and under faults: a rerun skips finished
-trials and retries crashed ones; a two-trial grid gives the same numbers on Ray as on the local
-backend, with one of its Ray workers killed mid-trial (Ray retries the task, which resumes the trial
-from its checkpoint; the trial's process dies with its worker rather than living on); a trial
-process killed mid-run on the local backend is resumed from its checkpoint and ends with the
-metrics of an uninterrupted run.
+"""recipes/compare.py's trials, on a real local Ray and under faults: a rerun skips a finished
+trial, and a trial process killed mid-run on the local backend is resumed from its checkpoint and
+ends with the metrics of an uninterrupted run; a two-trial grid gives the same numbers on Ray as on
+the local backend, with one of its Ray workers killed mid-trial (Ray retries the task, which
+resumes the trial from its checkpoint; the trial's process dies with its worker rather than living
+on).
 
 The tests share one uninterrupted run of the grid and one local Ray (each costs tens of seconds
 on 2 cores): they run in one xdist group, so in one worker, where module fixtures are made once."""
@@ -69,12 +69,6 @@ def uninterrupted(tmp_path_factory) -> tuple[Path, list[dict]]:
 
 
 @pytest.fixture(scope="module")
-def expected(uninterrupted) -> dict:
-    """Seed 0's uninterrupted metrics, the faulty runs' reference."""
-    return next(t["metrics"] for t in uninterrupted[1] if t["seed"] == 0)
-
-
-@pytest.fixture(scope="module")
 def local_ray():
     """One local Ray for this module's tests; compare.py's own ``ray.init`` joins it."""
     ray = pytest.importorskip("ray", reason="Ray is not installed (pip install '.[ray]')")
@@ -83,43 +77,36 @@ def local_ray():
     ray.shutdown()
 
 
-@pytest.mark.parallel
+@pytest.mark.parallel  # the first to ask for the uninterrupted grid, whose two trials run at once
 @pytest.mark.xdist_group("ray")
-def test_a_rerun_skips_finished_trials_and_retries_crashed_ones(tmp_path, uninterrupted):
+def test_a_rerun_skips_finished_trials_and_resumes_a_killed_one_to_the_uninterrupted_metrics(tmp_path, uninterrupted):
+    """A grid rerun over a finished trial (seed 1, copied from the uninterrupted run) and a new one
+    (seed 0): the report of the finished one alone runs nothing and says it is partial; the rerun
+    leaves the finished trial as it was, and seed 0's process, SIGKILLed once it has a checkpoint,
+    is run again by run_trial with --resume (the branch a trial that crashed in an earlier rerun
+    takes too) and ends with the uninterrupted run's metrics."""
     reference_out, first = uninterrupted
-    shutil.copytree(reference_out / "trials", tmp_path / "trials")
-    args = grid(tmp_path, seeds=("0", "1"))
-    finished = tmp_path / "trials" / "nsga2-nominal-seed0" / "metrics.json"
-    stamp = finished.stat().st_mtime_ns
-    crashed = tmp_path / "trials" / "nsga2-nominal-seed1" / "metrics.json"
-    crashed.unlink()  # as if the trial had died before finishing
     assert (reference_out / "report.md").read_text().startswith("# Comparison")
     for name in ("grid_mean_distance.png", "quadrant_density.png", "reward_curves.png"):
         assert (reference_out / "figures" / name).is_file()
     assert per_seed(first)[0]["grid_mean_distance"] != per_seed(first)[1]["grid_mean_distance"]  # the seeds differ
+    shutil.copytree(reference_out / "trials" / "nsga2-nominal-seed1", tmp_path / "trials" / "nsga2-nominal-seed1")
+    finished = tmp_path / "trials" / "nsga2-nominal-seed1" / "metrics.json"
+    stamp = finished.stat().st_mtime_ns
+    args = grid(tmp_path, seeds=("0", "1"))
     partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
-    assert per_seed(partial) == {0: per_seed(first)[0]} and not crashed.exists()
+    assert per_seed(partial) == {1: per_seed(first)[1]}
+    assert not (tmp_path / "trials" / "nsga2-nominal-seed0").exists()
     assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
-    second = compare.main(args)
-    assert finished.stat().st_mtime_ns == stamp  # skipped
-    assert crashed.exists()  # run again (resumed from its checkpoint)
-    assert per_seed(second) == per_seed(first)
-
-
-@pytest.mark.xdist_group("ray")
-def test_a_killed_trial_resumes_to_the_uninterrupted_metrics_locally(tmp_path, expected):
-    out = tmp_path / "faulty"
-    trial = out / "trials" / "nsga2-nominal-seed0"
-    killed = []
+    trial, killed = tmp_path / "trials" / "nsga2-nominal-seed0", []
     watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed))
     watcher.start()
-    trials = compare.main(grid(out))
+    second = compare.main(args)
     watcher.join()
     assert killed, "the trial was never killed"
-    log = (out / "trials" / "nsga2-nominal-seed0.log").read_text()
-    assert "resumed from" in log  # run_trial's retry went on from the checkpoint
-    for key in SAME:
-        assert trials[0]["metrics"][key] == expected[key], key
+    assert "resumed from" in (tmp_path / "trials" / "nsga2-nominal-seed0.log").read_text()  # run_trial's retry
+    assert finished.stat().st_mtime_ns == stamp  # skipped
+    assert per_seed(second) == per_seed(first)
 
 
 @pytest.mark.parallel
