@@ -44,10 +44,14 @@ def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float 
         page = browser.new_page(viewport={"width": 1600, "height": 900})
         page.goto(url)
         page.wait_for_selector("#the_canvas_id.visible", state="attached", timeout=timeout_s * 1000)
-        page.screenshot(path=str(path))
+
+        def capture():  # one capture may take longer than Playwright's 30 s on a loaded machine
+            page.screenshot(path=str(path), timeout=max(deadline - time.monotonic(), 30) * 1000)
+
+        capture()
         while not shows(path) and time.monotonic() < deadline:
             page.wait_for_timeout(2_000)
-            page.screenshot(path=str(path))
+            capture()
         browser.close()
     return path
 
