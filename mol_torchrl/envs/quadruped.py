@@ -11,7 +11,7 @@ from torchrl.envs import EnvBase
 
 from mol_torchrl.array_namespace import to_torch, xp
 from mol_torchrl.envs.config import QuadrupedConfig
-from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, available_cores, make_simulator
+from mol_torchrl.envs.physics import BACKENDS, COLUMNS, FEATURES, make_simulator
 from mol_torchrl.envs.robots import Robot, load_robot, resolve
 from mol_torchrl.envs.scenarios import Scenario, get_scenario
 from mol_torchrl.envs.terrain import TerrainConfig, generate_terrain
@@ -142,7 +142,7 @@ class QuadrupedEnv(EnvBase):
         self.nominal_height = self.robot.nominal_height or self.quadruped.nominal_height
         self.backend = backend
         self.sim = make_simulator(backend, self.quadruped, num_envs, self.scenario, self.config, device=self.device,
-                                  seed=seed, nthread=available_cores() if nthread is None else nthread)
+                                  seed=seed, nthread=nthread or 0)  # 0: the simulator's available_cores()
         self._make_specs()
 
     # ---------------------------------------------------------------- specs
