@@ -86,13 +86,16 @@ def test_the_moved_simulator_modules_still_import_and_warn(old, new, name):
     assert getattr(module, name) is getattr(importlib.import_module(new), name)
 
 
-def test_the_package_imports_without_the_warp_backend_or_a_shim():
+def test_the_package_imports_without_the_warp_backend_or_a_shim_and_a_run_without_rerun_or_matplotlib():
     """``import mol_torchrl.envs`` leaves mujoco-warp alone (its extra may be absent) and loads no
-    deprecated module: no import circle between the backends."""
-    code = ("import sys, mol_torchrl.envs, mol_torchrl.run, mol_torchrl.reporting; "
+    deprecated module: no import circle between the backends. A training run's code
+    (``mol_torchrl.run``) imports neither the Rerun SDK nor matplotlib until it streams or draws."""
+    code = ("import sys, mol_torchrl.envs, mol_torchrl.run; "
+            "print([m for m in ('rerun', 'matplotlib') if m in sys.modules]); "
+            "import mol_torchrl.reporting; "
             "print(sorted(m for m in sys.modules if m in ('mol_torchrl.envs.physics.warp', 'mol_torchrl.analysis', "
             "'mol_torchrl.envs.simulator', 'mol_torchrl.envs.warp_simulator', 'warp', 'mujoco_warp')))")
     import subprocess
 
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert done.stdout.strip() == "[]"
+    assert done.stdout.split() == ["[]", "[]"]

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from mol_torchrl.collectors import Rollout
 from mol_torchrl.curriculum import front_order
-from mol_torchrl.plots import plot_eval_curve, plot_immigrants, plot_population, plot_reward_curve, plot_variant
 from mol_torchrl.run.build import Run
 from mol_torchrl.run.records import FinalMetrics
 
@@ -43,6 +42,9 @@ def log_to_viewer(run: Run, rollout: Rollout, row: dict, simulations: int, step:
 def write_figures(run: Run, metrics: FinalMetrics) -> None:
     """The run's PNGs beside its metrics.json: the reward and evaluation curves, the final
     population, and what the curriculum's artifacts hold (a variant's values, the immigrants)."""
+    # matplotlib only here, at the end of a run: importing it costs about a second of a process's start
+    from mol_torchrl.plots import plot_eval_curve, plot_immigrants, plot_population, plot_reward_curve, plot_variant
+
     cfg, out, population = run.cfg, run.out, run.curriculum.population()
     title = f"{cfg.curriculum.method} / {cfg.env.scenario}"
     plot_reward_curve(metrics.mean_reward_curve, run.population_size, out / "reward_curve.png", title=title)

@@ -3,7 +3,7 @@ terrain, the population's tiles in the (type, difficulty) plane too."""
 
 from __future__ import annotations
 
-import rerun.blueprint as rrb
+from mol_torchrl.viz.lazy import rrb
 
 
 def default_blueprint(terrain: bool = False) -> rrb.Blueprint:

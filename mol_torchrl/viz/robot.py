@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-import rerun as rr
+
+from mol_torchrl.viz.lazy import rr
 
 
 def _xyzw(quat_wxyz: np.ndarray) -> np.ndarray:

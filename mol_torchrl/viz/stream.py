@@ -19,12 +19,12 @@ import warnings
 
 import mujoco
 import numpy as np
-import rerun as rr
 
 from mol_torchrl.curriculum.objective_space import ObjectiveSpace
 from mol_torchrl.curriculum.pareto import front_order
 from mol_torchrl.task.command_space import CommandSpace
 from mol_torchrl.viz.blueprint import default_blueprint
+from mol_torchrl.viz.lazy import rr
 from mol_torchrl.viz.robot import body_poses, geom_archetypes
 from mol_torchrl.viz.terrain import terrain_mesh, tile_points
 

@@ -12,7 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import rerun as rr
+
+from mol_torchrl.viz.lazy import rr
 
 MAX_MESH_VERTICES = 200_000  # ~5 MB of positions and colours in a recording, logged once
 
