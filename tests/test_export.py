@@ -30,9 +30,9 @@ pytestmark = pytest.mark.xdist_group("export")  # one worker trains and exports 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
-    """A smoke run, exported in both formats to RUN/export."""
+    """A smoke run (10-step episodes), exported in both formats to RUN/export."""
     out = tmp_path_factory.mktemp("run")
-    ppo_mol.main(["--preset", "smoke", "--out", str(out)])
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(out)])
     export.main(["--checkpoint", str(out)])
     return out
 

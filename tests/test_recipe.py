@@ -102,8 +102,8 @@ def test_smoke_every_curriculum(tmp_path, curriculum):
 def test_evaluation_during_training_is_logged_and_changes_nothing_else(tmp_path):
     """Every generation (smoke: --eval-every 1) a grid evaluation point in metrics.json, the CSV
     logs and the PNG; the training itself is the same as without evaluations."""
-    with_eval = smoke(tmp_path / "eval", "--seed", "2")
-    without = smoke(tmp_path / "none", "--seed", "2", "--eval-every", "0")
+    with_eval = short_smoke(tmp_path / "eval", "--seed", "2")
+    without = short_smoke(tmp_path / "none", "--seed", "2", "--eval-every", "0")
     assert with_eval["mean_reward_curve"] == without["mean_reward_curve"]
     assert with_eval["grid_mean_distance"] == without["grid_mean_distance"]
     points = with_eval["eval_curve"]
@@ -123,7 +123,7 @@ def test_evaluation_during_training_is_logged_and_changes_nothing_else(tmp_path)
 def test_the_final_policy_is_checkpointed(tmp_path):
     """A budget that ends mid-generation: the last checkpoint is of the last rollout, the policy
     the final evaluation saw (7 rollouts of 8 envs, generations of 2)."""
-    smoke(tmp_path, "--total-simulations", "56")
+    short_smoke(tmp_path, "--total-simulations", "56")
     steps = sorted(int(p.name.split("-")[-1]) for p in (tmp_path / "checkpoints").iterdir())
     assert steps[-1] == 7 and 6 in steps
 
@@ -231,16 +231,16 @@ def test_out_that_is_a_file_is_refused(tmp_path, capsys):
 
 
 def test_existing_run_needs_resume(tmp_path, capsys):
-    smoke(tmp_path)
+    short_smoke(tmp_path)
     capsys.readouterr()
     with pytest.raises(SystemExit) as exit_info:
-        smoke(tmp_path)
+        short_smoke(tmp_path)
     assert exit_info.value.code == 2 and "already holds a run; pass --resume" in capsys.readouterr().err
 
 
 def test_grid_reevaluation_reproduces_the_recipes_own_evaluation(tmp_path):
     """benchmarks/grid_reevaluation.py, given the recipe's evaluation seed, gives its metrics.json."""
-    metrics = smoke(tmp_path, "--seed", "3")
+    metrics = short_smoke(tmp_path, "--seed", "3")
     text = grid_reevaluation.main([str(tmp_path), "--seeds", "10003", "10004", "--no-write"])
     row = next(line for line in text.splitlines() if line.startswith(f"| {tmp_path.parent.name}/"))
     recorded, reevaluated = row.split("|")[2:4]

@@ -30,7 +30,8 @@ SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "m
 
 
 def smoke(out, *args):
-    return ppo_mol.main(["--preset", "smoke", "--out", str(out), *args])
+    """Smoke with 10-step episodes: a resume's bookkeeping needs no longer ones."""
+    return ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(out), *args])
 
 
 def refused(capsys, argv) -> str:
