@@ -167,9 +167,12 @@ def test_a_curriculums_tasks_reach_the_env_through_the_collector():
     with command i; the told population has the five objectives, the difficulty walked and the
     distance walked; the next generation's tiles reach the env too."""
     env = terrain_env(6, episode_steps=12)
-    env.base_env.sim.batch.expand("opt.timestep")[2] = 0.2  # env 2 is reset again and again: same tile
+    # env 2 is reset again and again, on the same tile: at 0.2 s a step its simulation blew up
+    # under some actors' actions only (none in 1 of 8 initialisations), at 1 s under every one
+    env.base_env.sim.batch.expand("opt.timestep")[2] = 1.0
     space = TaskSpace.of_terrain(SMALL)
     curriculum = NSGA2Curriculum(space, 6, num_objectives=5, seed=0)
+    torch.manual_seed(0)  # the actor's initialisation, whatever ran before in this process
     actor, _, _ = make_actor_critic(env.action_spec, env.base_env.observation_dim)
     collector = CurriculumCollector(env, collection_policy(actor), curriculum, rollouts_per_generation=2,
                                     total_rollouts=4)
