@@ -24,6 +24,17 @@ def pytest_configure(config):
         SHARE = ALL_CORES[int(worker.removeprefix("gw")) % count::count]
 
 
+# long tests without the ``parallel`` marker (a wheel built and installed, the docs site built)
+FIRST = ("tests/test_wheel.py", "tests/test_docs.py")
+
+
+def pytest_collection_modifyitems(items):
+    """The long tests first, then the rest in their order (longest-processing-time-first
+    scheduling): a run then ends on short tests on both workers, not on one long test on one (the
+    wheel's 18 s, last in file order, once ended a run with the other worker idle)."""
+    items.sort(key=lambda item: not (item.get_closest_marker("parallel") or item.nodeid.startswith(FIRST)))
+
+
 @pytest.hookimpl(tryfirst=True)  # before the test's fixtures are set up
 def pytest_runtest_setup(item):
     """Each test (its fixtures included) on its worker's share of the cores, a ``parallel`` one on all."""
