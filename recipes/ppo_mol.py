@@ -99,7 +99,8 @@ def main(argv: list[str] | None = None) -> dict:
     # ---- the final policy on the evaluation draws: metrics.json (its presence means finished), PNGs
     metrics = final_metrics(run, timer)
     run_dir.write("metrics.json", metrics.to_json())
-    write_figures(run, metrics)
+    if cfg.io.figures:
+        write_figures(run, metrics)
     print(f"\n{'metric':28s} value")
     for key in ("grid_mean_distance", "standing_still_distance", "population_mean_distance", "quadrant_density",
                 "grid_falls", "simulations", "wall_time_s"):

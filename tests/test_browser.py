@@ -112,7 +112,8 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
 
     recording = tmp_path / "run.rrd"
     # the recipe's main, in this process (an interpreter's imports cost more than the run)
-    load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "run"),
+    load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--no-figures",
+                                     "--out", str(tmp_path / "run"),
                                      "--rerun", f"save:{recording}"])
     colours = logged_population_colours(recording)
     assert len(colours) == 8  # smoke: a population of 8

@@ -25,7 +25,7 @@ compare = load("recipes/compare.py")
 ROOT = Path(__file__).resolve().parents[1]
 
 
-TRIAL_ARGS = "--episode-steps 10 --total-simulations 48 --eval-every 2 --threads 1"
+TRIAL_ARGS = "--episode-steps 10 --total-simulations 48 --eval-every 2 --threads 1 --no-figures"
 SAME = ("grid_mean_distance", "mean_reward_curve", "eval_curve", "population_mean_distance", "simulations")
 
 

@@ -32,7 +32,7 @@ pytestmark = pytest.mark.xdist_group("export")  # one worker trains and exports 
 def run(tmp_path_factory):
     """A smoke run (10-step episodes), exported in both formats to RUN/export."""
     out = tmp_path_factory.mktemp("run")
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(out)])
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--no-figures", "--out", str(out)])
     export.main(["--checkpoint", str(out)])
     return out
 

@@ -16,8 +16,8 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def smoke(out, *args):
-    """Smoke with 10-step episodes: a logger's plumbing needs no longer ones."""
-    return ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(out), *args])
+    """Smoke with 10-step episodes and no PNGs: a logger's plumbing needs neither."""
+    return ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--no-figures", "--out", str(out), *args])
 
 
 def csv_rows(out, name="mean_reward"):

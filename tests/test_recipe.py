@@ -47,6 +47,16 @@ def test_smoke_writes_every_output(tmp_path):
     assert config["preset"] == "smoke" and config["control_period"] == 0.02
 
 
+def test_no_figures_draws_no_png_and_changes_nothing_else(tmp_path):
+    drawn = short_smoke(tmp_path / "drawn", "--total-simulations", "16")
+    undrawn = short_smoke(tmp_path / "undrawn", "--total-simulations", "16", "--no-figures")
+    assert sorted(p.name for p in (tmp_path / "drawn").glob("*.png")) == ["eval_curve.png", "population.png",
+                                                                          "reward_curve.png"]
+    assert not list((tmp_path / "undrawn").glob("*.png"))
+    timings = ("wall_time_s", "time_share", "physics_s", "peak_rss_mb")
+    assert {k: v for k, v in drawn.items() if k not in timings} == {k: v for k, v in undrawn.items() if k not in timings}
+
+
 def test_the_final_evaluation_keeps_each_draw_and_the_record_its_provenance(tmp_path):
     """K reset-noise draws, each kept: draw 0 is the single draw earlier runs reported (the same
     number), the others differ; config.json and metrics.json record where the run ran, and a
@@ -95,7 +105,7 @@ def test_smoke_adr_episodes_tells_every_rollout(tmp_path):
 @pytest.mark.parametrize("curriculum", ["nsga2", "moead", "nsga3", "adr", "random", "nsga2+magnitude+immigrants",
                                         "moead+progress"])
 def test_smoke_every_curriculum(tmp_path, curriculum):
-    metrics = short_smoke(tmp_path, "--curriculum", curriculum)
+    metrics = short_smoke(tmp_path, "--curriculum", curriculum, "--no-figures")
     assert metrics["simulations"] >= 48
 
 
@@ -180,7 +190,7 @@ def test_smoke_with_each_flag(tmp_path, flags):
 
 @pytest.mark.parametrize("scenario", ["limited", "back", "run"])
 def test_smoke_every_scenario(tmp_path, scenario):
-    metrics = short_smoke(tmp_path, "--scenario", scenario)
+    metrics = short_smoke(tmp_path, "--scenario", scenario, "--no-figures")
     assert metrics["simulations"] == 48
 
 
@@ -291,9 +301,10 @@ def test_help_gives_every_flag_a_meaning_and_its_default(capsys, monkeypatch):
         parse_config(["--help"])
     assert exit_info.value.code == 0
     text = " ".join(capsys.readouterr().out.replace("│", " ").split())
+    defaults = parse_config([]).flags()
     for name in flags():
         flag = f"--{name.replace('_', '-')}"
-        start = text.index(flag + (" " if name not in ("compile", "resume") else ","))
+        start = text.index(flag + ("," if isinstance(defaults[name], bool) else " "))  # "--compile, --no-compile"
         meaning = text[start:text.index("(default:", start)].split()[2:]  # less the flag and its metavar
         assert len(meaning) >= 3 and not any(word.startswith("--") for word in meaning[:1]), (flag, meaning)
     assert ("--scenario {nominal,limited,back,run,rough} the paper's four command spaces, or rough (the nominal "

@@ -30,8 +30,8 @@ SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "m
 
 
 def smoke(out, *args):
-    """Smoke with 10-step episodes: a resume's bookkeeping needs no longer ones."""
-    return ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(out), *args])
+    """Smoke with 10-step episodes and no PNGs: a resume's bookkeeping needs neither."""
+    return ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--no-figures", "--out", str(out), *args])
 
 
 def refused(capsys, argv) -> str:
@@ -130,7 +130,7 @@ def test_twenty_kills_at_random_moments_lose_nothing(tmp_path):
     context.set_forkserver_preload(["torch", "torchrl", "mujoco", "mol_torchrl.run", "test_resume"])
     # the grid evaluated every 4th generation, not every one as in smoke: 5 times during the run, not 20
     args = ["--preset", "smoke", "--episode-steps", "20", "--total-simulations", "320", "--eval-every", "4",
-            "--seed", "5"]
+            "--seed", "5", "--no-figures"]
 
     class Attempt:
         """One forked run, with the subprocess-like calls the loop below makes."""
@@ -290,7 +290,7 @@ def test_every_config_either_runs_or_is_a_one_line_refusal(tmp_path_factory, cap
     exits with code 2 and one line on stderr. Never a traceback."""
     out = tmp_path_factory.mktemp("run")
     argv = ["--preset", "smoke", "--out", str(out / "run"), "--no-compile", "--episode-steps", "10",
-            "--total-simulations", "16"]  # the chosen fields come after, and win
+            "--total-simulations", "16", "--no-figures"]  # the chosen fields come after, and win
     for name in sorted(fields):
         argv += [f"--{name.replace('_', '-')}", str(choice[name])]
     capsys.readouterr()

@@ -67,7 +67,8 @@ def test_a_model_with_torque_motors_is_refused_naming_them(tmp_path):
 
 
 def test_the_smoke_preset_trains_go2(tmp_path):
-    metrics = ppo_mol.main(["--preset", "smoke", "--robot", "go2", "--episode-steps", "20", "--out", str(tmp_path)])
+    metrics = ppo_mol.main(["--preset", "smoke", "--robot", "go2", "--episode-steps", "20", "--no-figures",
+                            "--out", str(tmp_path)])
     assert metrics["simulations"] == 48 and np.isfinite(metrics["grid_mean_distance"])
     assert (tmp_path / "config.json").read_text().count('"robot": "go2"') == 1
 

@@ -98,8 +98,9 @@ def test_observation_noise_has_legged_gyms_scales_and_spares_the_true_state():
 
 def test_a_run_with_every_option_resumes_to_the_uninterrupted_result(tmp_path):
     options = ["--friction", "0.6,1.4", "--added-mass=-1,2", "--push-every", "15", "--push-velocity", "0.5",
-               "--obs-noise", "1.0", "--episode-steps", "20"]
-    plain = ppo_mol.main(["--preset", "smoke", "--episode-steps", "20", "--out", str(tmp_path / "plain")])
+               "--obs-noise", "1.0", "--episode-steps", "20", "--no-figures"]
+    plain = ppo_mol.main(["--preset", "smoke", "--episode-steps", "20", "--no-figures",
+                          "--out", str(tmp_path / "plain")])
     straight = ppo_mol.main(["--preset", "smoke", *options, "--total-simulations", "64", "--out",
                              str(tmp_path / "straight")])
     ppo_mol.main(["--preset", "smoke", *options, "--out", str(tmp_path / "resumed")])

@@ -21,8 +21,9 @@ SAME = ("grid_mean_distance", "population_mean_distance", "quadrant_density", "m
 
 
 def rough(out, *args):
-    """The smoke preset on rough with 10-step episodes (a quarter of its cost)."""
-    return ppo_mol.main(["--preset", "smoke", "--scenario", "rough", "--episode-steps", "10", "--out", str(out), *args])
+    """The smoke preset on rough with 10-step episodes (a quarter of its cost), no PNGs."""
+    return ppo_mol.main(["--preset", "smoke", "--scenario", "rough", "--episode-steps", "10", "--no-figures",
+                         "--out", str(out), *args])
 
 
 @pytest.mark.parametrize("curriculum", ["nsga2", "nsga3", "random", "terrain-levels"])

@@ -135,7 +135,7 @@ def test_recipe_streams_to_a_file(tmp_path):
     ppo_mol = load("recipes/ppo_mol.py")
 
     path = tmp_path / "train.rrd"
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--out", str(tmp_path / "run"),
+    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--no-figures", "--out", str(tmp_path / "run"),
                   "--rerun", f"save:{path}"])
     data = read(path)
     assert len(column(data["/command_space/population"], "Points3D:positions")) == 3  # 3 generations

@@ -107,7 +107,7 @@ def test_the_recipe_runs_end_to_end_on_the_warp_backend(tmp_path):
     # 10-step episodes, no evaluations during training: warp on the CPU steps slowly; the final
     # evaluation on the grid still runs on it
     metrics = ppo_mol.main(["--preset", "smoke", "--backend", "warp", "--device", "cpu", "--episode-steps", "10",
-                            "--eval-every", "0", "--out", str(tmp_path)])
+                            "--eval-every", "0", "--no-figures", "--out", str(tmp_path)])
     assert metrics["simulations"] == 48 and (tmp_path / "metrics.json").exists()
     assert 0 < metrics["grid_mean_distance"] < 2 * metrics["standing_still_distance"]
 

@@ -264,6 +264,7 @@ class IOSettings:
     eval_draws: int = 5  # reset-noise draws of the final evaluation (draw k seeded 10 000 + 1 000 k + seed)
     logger: Literal["csv", "tensorboard", "wandb", "mlflow"] = "csv"  # TorchRL's get_logger (wandb: WANDB_MODE=offline)
     rerun: str = "off"  # off | spawn | serve | save:PATH: stream to the Rerun viewer
+    figures: bool = True  # draw the run's PNGs at the end (reward and evaluation curves, the population)
 
     def check(self) -> None:
         _expect("eval_every", self.eval_every, self.eval_every >= 0, ">= 0 (0: no evaluation during training)")
@@ -354,8 +355,9 @@ PRESETS = {
     "quick": dict(total_simulations=20_000, lr_drop_at=13_333),
     "paper": dict(control_period=0.1, std="fixed", init_std=0.5, advantage="nstep", reward="paper"),
 }
-# fields a resumed run may change: its budget (to extend it), the viewer, where it is
-CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out", "eval_draws")
+# fields a resumed run may change: its budget (to extend it), the viewer, where it is, its final
+# evaluation's draws and its PNGs
+CHANGEABLE_ON_RESUME = ("total_simulations", "rerun", "resume", "out", "eval_draws", "figures")
 RECORDS = ("provenance", "resumed")  # config.json's records of where the run ran (and each resume)
 
 
