@@ -54,7 +54,8 @@ def test_no_figures_draws_no_png_and_changes_nothing_else(tmp_path):
                                                                           "reward_curve.png"]
     assert not list((tmp_path / "undrawn").glob("*.png"))
     timings = ("wall_time_s", "time_share", "physics_s", "peak_rss_mb")
-    assert {k: v for k, v in drawn.items() if k not in timings} == {k: v for k, v in undrawn.items() if k not in timings}
+    assert ({k: v for k, v in drawn.items() if k not in timings}
+            == {k: v for k, v in undrawn.items() if k not in timings})
 
 
 def test_the_final_evaluation_keeps_each_draw_and_the_record_its_provenance(tmp_path):
