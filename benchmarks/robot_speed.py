@@ -35,13 +35,13 @@ def steps_per_second(env: QuadrupedEnv, steps: int, generator: torch.Generator) 
     return env.batch_size.numel() * steps / (time.perf_counter() - start)
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> str:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--envs", type=int, default=50)
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md alone")
-    args = parser.parse_args()
+    args = parser.parse_args(argv)
     envs = {name: QuadrupedEnv(num_envs=args.envs, robot=name, nthread=1, seed=0) for name in ROBOTS}
     generator = torch.Generator().manual_seed(0)
     rates = {name: [] for name in envs}
@@ -57,6 +57,7 @@ def main() -> None:
     print(text)
     if not args.no_write:
         write_section("robot_speed", text)
+    return text
 
 
 if __name__ == "__main__":

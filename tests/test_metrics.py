@@ -39,7 +39,9 @@ def test_grid_holds_125_distinct_commands_spanning_the_bounds():
 
 
 def test_standing_policy_on_the_grid_gives_the_standing_still_distance():
-    env = TransformedEnv(QuadrupedEnv(64, seed=0), VelocityCommand())
+    """125 commands in two chunks of 64 envs (the last padded), 2 s episodes (tests/test_env.py
+    checks that the standing pose stays up for a whole 8 s one)."""
+    env = TransformedEnv(QuadrupedEnv(64, config=QuadrupedConfig(episode_steps=100), seed=0), VelocityCommand())
     stand = lambda td: td.set("action", torch.zeros(*td.batch_size, 12))  # noqa: E731
     grid = command_grid()
     result = evaluate(stand, env, grid)

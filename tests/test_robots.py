@@ -2,7 +2,6 @@
 scenarios' joints confined and trains; a model whose actuators are not position servos is refused."""
 
 import dataclasses
-import sys
 from pathlib import Path
 
 import mujoco
@@ -74,12 +73,10 @@ def test_the_smoke_preset_trains_go2(tmp_path):
 
 
 def test_robot_speed_benchmark_times_every_robot_against_the_quadruped():
-    """benchmarks/robot_speed.py: one row per robot of ROBOTS, the quadruped at 1.00x."""
-    import subprocess
-
-    script = ROOT / "benchmarks" / "robot_speed.py"
-    out = subprocess.run([sys.executable, str(script), "--envs", "2", "--steps", "5", "--rounds", "1", "--no-write"],
-                         capture_output=True, text=True, check=True).stdout
+    """benchmarks/robot_speed.py: one row per robot of ROBOTS, the quadruped at 1.00x (its main in
+    this process: an interpreter's imports cost more than the benchmark)."""
+    load("benchmarks/report.py")  # the module the benchmark imports as its sibling `report`
+    out = load("benchmarks/robot_speed.py").main(["--envs", "2", "--steps", "5", "--rounds", "1", "--no-write"])
     rows = {line.split("|")[1].strip(): line.split("|")[3].strip() for line in out.splitlines()
             if line.startswith("| ") and not line.startswith("| robot")}
     assert set(rows) == set(ROBOTS) and rows["quadruped"] == "1.00x"
