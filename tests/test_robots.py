@@ -2,7 +2,6 @@
 scenarios' joints confined and trains; a model whose actuators are not position servos is refused."""
 
 import dataclasses
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -15,7 +14,6 @@ from mol_torchrl.envs.model import _canonical
 
 ppo_mol = load("recipes/ppo_mol.py")
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 
