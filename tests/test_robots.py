@@ -15,8 +15,6 @@ from mol_torchrl.envs.model import _canonical
 ppo_mol = load("recipes/ppo_mol.py")
 
 
-
-
 def test_go2_actuators_become_position_servos_over_the_joint_ranges():
     env = QuadrupedEnv(1, robot="go2", seed=0)
     mj, q = env.quadruped.mj, env.quadruped
