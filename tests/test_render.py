@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from scripts import load
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -42,18 +43,18 @@ def test_headless_rendering_whatever_the_import_order(tmp_path):
     assert f"saved {video}" in result.stdout and video.stat().st_size > 1000
 
 
-def test_the_committed_policy_walks_and_play_draws_its_frame_strip(tmp_path):
+def test_the_committed_policy_walks_and_play_draws_its_frame_strip(tmp_path, capsys):
     """The README's frame strip regenerates from the committed policy (docs/assets/walker): it
-    tracks 1 m/s forward within 0.2 and the strip is 6 frames of 320 x 240."""
+    tracks 1 m/s forward within 0.2 and the strip is 6 frames of 320 x 240 (play.py's main, in
+    this process: the test above is the fresh process)."""
     strip = tmp_path / "walker.png"
-    result = subprocess.run([sys.executable, str(ROOT / "recipes" / "play.py"), "--checkpoint",
-                             str(ROOT / "docs" / "assets" / "walker"), "--command", "1", "0", "0", "--steps", "100",
-                             "--rerun", "off", "--frames", str(strip)], capture_output=True, text=True, timeout=300)
-    assert result.returncode == 0, result.stderr[-3000:]
-    achieved = re.search(r"mean achieved \[([-\d.]+),", result.stdout)
-    assert achieved and abs(float(achieved.group(1)) - 1.0) < 0.2, result.stdout
-    if "no frames" in result.stdout:
-        pytest.skip(result.stdout.strip().splitlines()[-1])
+    load("recipes/play.py").main(["--checkpoint", str(ROOT / "docs" / "assets" / "walker"), "--command", "1", "0", "0",
+                                  "--steps", "100", "--rerun", "off", "--frames", str(strip)])
+    out = capsys.readouterr().out
+    achieved = re.search(r"mean achieved \[([-\d.]+),", out)
+    assert achieved and abs(float(achieved.group(1)) - 1.0) < 0.2, out
+    if "no frames" in out:
+        pytest.skip(out.strip().splitlines()[-1])
     from matplotlib.image import imread
 
     assert imread(strip).shape[:2] == (240, 6 * 320)
