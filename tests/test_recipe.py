@@ -14,6 +14,7 @@ from mol_torchrl.run import Config, build, parse_config
 compare = load("recipes/compare.py")
 load("benchmarks/report.py")  # the module a benchmark imports as its sibling `report`
 grid_reevaluation = load("benchmarks/grid_reevaluation.py")
+bit_identity = load("benchmarks/bit_identity.py")
 ppo_mol = load("recipes/ppo_mol.py")
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -53,9 +54,7 @@ def test_no_figures_draws_no_png_and_changes_nothing_else(tmp_path):
     assert sorted(p.name for p in (tmp_path / "drawn").glob("*.png")) == ["eval_curve.png", "population.png",
                                                                           "reward_curve.png"]
     assert not list((tmp_path / "undrawn").glob("*.png"))
-    timings = ("wall_time_s", "time_share", "physics_s", "peak_rss_mb")
-    assert ({k: v for k, v in drawn.items() if k not in timings}
-            == {k: v for k, v in undrawn.items() if k not in timings})
+    assert bit_identity.compare(drawn, undrawn) == ([], [])  # every key but the machine's own measurements
 
 
 def test_the_final_evaluation_keeps_each_draw_and_the_record_its_provenance(tmp_path):

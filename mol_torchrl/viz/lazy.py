@@ -5,20 +5,20 @@ process's start (a recipe process, a compare trial, ``--help``)."""
 from __future__ import annotations
 
 import importlib
-from types import ModuleType
 
 
 class LazyModule:
     """Stands for the module ``name``, importing it at the first attribute asked for."""
 
     def __init__(self, name: str):
-        self._name = name
+        self._name, self._module = name, None
 
     def __getattr__(self, attr: str):
-        return getattr(self._module(), attr)
-
-    def _module(self) -> ModuleType:
-        return importlib.import_module(self._name)  # after the first call, a look-up in sys.modules
+        if self._module is None:
+            self._module = importlib.import_module(self._name)
+        value = getattr(self._module, attr)
+        setattr(self, attr, value)  # the next look-up finds it on the instance, without this call
+        return value
 
 
 rr = LazyModule("rerun")
