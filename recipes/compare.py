@@ -113,13 +113,19 @@ def run_all(jobs: list[tuple[dict, str, list[str]]], backend: str, address: str 
     else:
         with ThreadPoolExecutor(max_workers=workers) as pool:
             results = list(pool.map(lambda job: run_trial(job[1], job[2]), jobs))
-    return [{**info, "metrics": metrics} for (info, _, _), metrics in zip(jobs, results)]
+    return [{**info, "metrics": metrics, "config": trial_config(out)} for (info, out, _), metrics in zip(jobs, results)]
+
+
+def trial_config(out: str | Path) -> dict:
+    """A trial's config.json (its settings and provenance), or {} where it wrote none."""
+    path = Path(out) / "config.json"
+    return json.loads(path.read_text()) if path.is_file() else {}
 
 
 def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
     """The jobs whose trial wrote its metrics.json, as run_all returns them."""
-    return [{**info, "metrics": upgrade(json.loads((Path(out) / "metrics.json").read_text()))}
-            for info, out, _ in jobs if (Path(out) / "metrics.json").is_file()]
+    return [{**info, "metrics": upgrade(json.loads((Path(out) / "metrics.json").read_text())),
+             "config": trial_config(out)} for info, out, _ in jobs if (Path(out) / "metrics.json").is_file()]
 
 
 def main(argv=None) -> list[dict]:
@@ -214,7 +220,8 @@ def write_report_section(section: str, out: Path, text: str, argv: list[str]) ->
     benchmarks = ROOT / "benchmarks"
     pictures = ""
     if out.is_relative_to(benchmarks):
-        for name in ("eval_curves", "grid_mean_distance", "grid_falls", "grid_vs_coverage", "grid_by_speed"):
+        for name in ("eval_curves", "grid_mean_distance", "grid_falls", "grid_vs_coverage", "grid_by_speed",
+                     "performance_profiles"):
             if (out / "figures" / f"{name}.png").exists():
                 pictures += f"\n\n![{name}]({out.relative_to(benchmarks)}/figures/{name}.png)"
     title, rest = text.split("\n", 1)

@@ -180,10 +180,12 @@ def test_the_speed_profile_groups_the_grid_by_planar_speed(tmp_path):
     path, adr = tmp_path / "grid_by_speed.png", fake("adr", "back", 0, 1.1)
     for run in (*runs, adr):
         run["metrics"]["simulations"] = 200  # the reward curves' x axis
-    assert path in figures([*runs, adr], tmp_path) and path.stat().st_size > 10_000
-    assert plt.imread(path).shape[1] == 2 * 4 * 120  # two scenarios' panels, 4 inches each at 120 dpi
+    profiles = tmp_path / "performance_profiles.png"  # drawn from the same per-command results
+    drawn = figures([*runs, adr], tmp_path)
+    assert path in drawn and path.stat().st_size > 10_000 and profiles in drawn
+    assert plt.imread(path).shape[1] == plt.imread(profiles).shape[1] == 2 * 4 * 120  # 2 panels, 4 in at 120 dpi
     figures([adr], tmp_path)
-    assert not path.exists()
+    assert not path.exists() and not profiles.exists()
 
 
 def test_the_report_correlates_the_grid_error_with_coverage_per_scenario(tmp_path):

@@ -96,6 +96,7 @@ def test_a_rerun_skips_finished_trials_and_resumes_a_killed_one_to_the_uninterru
     args = grid(tmp_path, seeds=("0", "1"))
     partial = compare.main([*args, "--report-only"])  # runs nothing: the finished trial alone
     assert per_seed(partial) == {1: per_seed(first)[1]}
+    assert partial[0]["config"]["seed"] == 1 and "commit" in partial[0]["config"]["provenance"]  # its config.json too
     assert not (tmp_path / "trials" / "nsga2-nominal-seed0").exists()
     assert "(partial: 1 of 2 trials finished)" in (tmp_path / "report.md").read_text()
     trial, killed = tmp_path / "trials" / "nsga2-nominal-seed0", []

@@ -4,8 +4,8 @@ they are complete (checked by hand), and no pooling across commits not declared 
 import numpy as np
 import pytest
 
-from mol_torchrl.reporting.family import PRIMARY, A, B, family_report, family_tests, missing
-from mol_torchrl.reporting.statistics import holm, welch
+from mol_torchrl.reporting.family import PRIMARY, A, B, budget_lines, family_report, family_tests, missing
+from mol_torchrl.reporting.statistics import holm, probability_of_improvement, welch
 from mol_torchrl.reporting.trials import group
 
 FROZEN = "f" * 40
@@ -74,3 +74,33 @@ def test_trials_of_another_commit_are_pooled_only_where_declared_equivalent():
     with pytest.raises(ValueError, match="beside the frozen"):
         family_report(moved, DECLARED, FROZEN, resamples=RESAMPLES)
     assert np.isfinite([r["holm"] for r in family_tests(group(moved), A)]).all()
+
+
+def test_the_report_aggregates_each_method_over_the_scenarios_it_shares_with_random():
+    text = family_report(all_trials(), DECLARED, FROZEN, resamples=RESAMPLES)
+    rows = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in text.splitlines()
+            if line.startswith("| ") and " | limited, back" in line}
+    assert set(rows) == set(MEANS)  # the adaptive ADR and the variant too, not the paper's three only
+    assert rows["nsga2+magnitude+immigrants50"][1] == "limited, back"  # its two scenarios, random's in them
+    assert rows["adr+episodes"][1] == "limited, back, run"
+    # adr+episodes (1.1 + offsets) is worse than random (<= 0.915) in every pairing: P = 0
+    assert rows["adr+episodes"][3].startswith("0.00 [0.00, 0.00]")
+    scores = lambda m, scs: {sc: [MEANS[m][sc] + o for o in (0.01, -0.02, 0.015)] for sc in scs}  # noqa: E731
+    by_hand = probability_of_improvement(scores("nsga2", ("limited", "back", "run")),
+                                         scores("random", ("limited", "back", "run")))
+    assert by_hand == pytest.approx((0 + 0.5 + 1) / 3)  # worse in limited, ties in back, better in run
+    assert rows["nsga2"][3].startswith(f"{by_hand:.2f} [")
+
+
+def test_the_budget_is_read_from_the_trials_records():
+    def record(simulations, generations):
+        return {"metrics": {"simulations": simulations, "curriculum_curve": [{}] * generations},
+                "config": {"control_period": 0.02, "episode_steps": 400, "schedule_at": "0,50,100"}}
+
+    line, _ = budget_lines([record(20_000, 66), record(20_048, 59)])
+    assert "20,000 / 20,048 simulations (the paper's 45,000: 0.44 / 0.45 of it)" in line
+    assert "0.02 s control period (the paper's 0.1 s), 8 s episodes (the paper's 40 s)" in line
+    assert "59 / 66 generations told the curriculum" in line
+    assert "stages at generations 0, 50, 100, of which 0, 50 reached" in line
+    assert "of which 0 reached" in budget_lines([record(2_000, 20)])[0]
+    assert budget_lines(all_trials()) == []  # records without the fields: nothing stated, nothing guessed

@@ -12,6 +12,7 @@ from mol_torchrl.reporting import (
     holm,
     iqm,
     performance_profile,
+    performance_profile_interval,
     probability_of_improvement,
     probability_of_improvement_interval,
     stratified_iqm,
@@ -85,6 +86,23 @@ def test_probability_of_improvement_by_hand():
 def test_performance_profile_counts_distances_at_or_below_each_threshold():
     d = [[0.1, 0.5], [0.2, 1.0]]
     assert performance_profile(d, [0.0, 0.1, 0.5, 2.0]).tolist() == [0.0, 0.25, 0.75, 1.0]
+
+
+def test_performance_profile_interval_resamples_whole_runs():
+    # two runs: at tau 0.2 run 0 tracks 1 of 2 commands, run 1 none; at 0.6, 2 of 2 and 1 of 2. A
+    # bootstrap draw of two runs is (0, 0), (0, 1) or (1, 1): its mean 0.5, 0.25 or 0 at tau 0.2 (with
+    # chance 1/4, 1/2, 1/4), so the 95% band is [0, 0.5]; at tau 0.6 it is [0.5, 1]
+    runs = [[0.1, 0.5], [0.3, 1.0]]
+    point, low, high = performance_profile_interval(runs, [0.0, 0.2, 0.6, 2.0], resamples=2_000)
+    assert point == pytest.approx(performance_profile(runs, [0.0, 0.2, 0.6, 2.0]))
+    assert point == pytest.approx([0.0, 0.25, 0.75, 1.0])
+    assert low == pytest.approx([0.0, 0.0, 0.5, 1.0]) and high == pytest.approx([0.0, 0.5, 1.0, 1.0])
+    # were the commands resampled apart from their runs, a draw could hold run 0's first command
+    # twice and reach 1.0 at tau 0.2: the band's top stays at run 0's own 0.5
+    one = performance_profile_interval([[0.1, 0.5]], [0.2])
+    assert one[0].tolist() == [0.5] and np.isnan(one[1]).all() and np.isnan(one[2]).all()
+    with pytest.raises(ValueError, match=r"shape \(2,\); expected \(runs, commands\)"):
+        performance_profile_interval([0.1, 0.5], [0.2])
 
 
 def _trial(seed, commit, host="h1", dirty=False, start=None):

@@ -37,6 +37,7 @@ SCENARIOS = ("limited", "back", "run")
 A = [(mol, base, sc) for sc in SCENARIOS for mol in ("nsga2", "moead") for base in ("random", "adr+episodes")]
 B = [("nsga2+magnitude+immigrants50", "random", sc) for sc in ("limited", "back")]
 ALPHA = 0.05
+PAPER = dict(simulations=45_000, control_period=0.1, episode_s=40.0)  # the paper's experiment
 
 Declared = Mapping[tuple[str, str], Iterable[int]]  # (method, scenario) -> the seeds declared
 
@@ -85,6 +86,53 @@ def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, 
     return rows
 
 
+def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int) -> list[str]:
+    """rliable's aggregates of each method over the scenarios it shares with random: the IQM with its
+    stratified bootstrap interval, and the probability of improvement over random with its own."""
+    baseline = {sc: _scores(cells[("random", sc)]) for sc in SCENARIOS if cells.get(("random", sc))}
+    rows = []
+    for method in dict.fromkeys(m for m, _ in cells):
+        scores = {sc: _scores(cells[(method, sc)]) for sc in baseline if cells.get((method, sc))}
+        if not scores:
+            continue
+        value, low, high = stratified_iqm(scores, resamples=resamples)
+        poi = "" if method == "random" else "{:.2f} [{:.2f}, {:.2f}]".format(
+            *probability_of_improvement_interval(scores, {sc: baseline[sc] for sc in scores}, resamples=resamples))
+        rows.append(f"| {method} | {', '.join(scores)} | {value:.3f} [{low:.3f}, {high:.3f}] | {poi} |")
+    if not rows:
+        return []
+    return ["Aggregates (rliable's estimators, stratified over the scenarios named; each method's probability "
+            "of improvement over random in those same scenarios):", "",
+            "| method | scenarios | IQM (95% stratified bootstrap) | P(improvement over random) (95%) |",
+            "|---|---|---|---|", *rows, ""]
+
+
+def budget_lines(trials: list[dict]) -> list[str]:
+    """What fraction of the paper's experiment the trials are, read from their own records (each
+    value once; two where trials differ)."""
+    configs = [t["config"] for t in trials if t.get("config")]
+
+    def each(values, form: str = ",g") -> str:
+        found = sorted(set(values))
+        return " / ".join(format(v, form) for v in found) if found else "?"
+
+    simulations = [t["metrics"]["simulations"] for t in trials if "simulations" in t["metrics"]]
+    told = [len(t["metrics"]["curriculum_curve"]) for t in trials if "curriculum_curve" in t["metrics"]]
+    if not simulations or not told or not configs:
+        return []  # records without the budget's fields (older schemas): nothing to state
+    schedules = sorted({c["schedule_at"] for c in configs if c.get("schedule_at")})
+    reached = "; ".join(f"stages at generations {at.replace(',', ', ')}, of which "
+                        f"{', '.join(g for g in at.split(',') if int(g) < min(told))} reached" for at in schedules)
+    return [f"**Budget**, from the trials' records: {each(simulations)} simulations (the paper's "
+            f"{PAPER['simulations']:,}: {each((x / PAPER['simulations'] for x in simulations), '.2f')} of it), "
+            f"{each(c['control_period'] for c in configs)} s control period "
+            f"(the paper's {PAPER['control_period']:g} s), "
+            f"{each(c['episode_steps'] * c['control_period'] for c in configs)} s episodes "
+            f"(the paper's {PAPER['episode_s']:g} s), {each(told)} generations told the curriculum; its operator "
+            f"schedule has {reached or '?'}. A stage never reached is a part of the paper's method these trials "
+            "do not test.", ""]
+
+
 def _test_rows(rows: list[dict]) -> list[str]:
     out = ["| method | baseline | scenario | n | difference (95% CI) | t | p | Holm p | answer |",
            "|---|---|---|---|---|---|---|---|---|"]
@@ -115,18 +163,7 @@ def family_report(trials: list[dict], declared: Declared, frozen: str,
                   "Descriptive only: the declared tests run once, when every cell is complete.**", ""]
     lines += [f"Primary metric: `{PRIMARY}` (lower is better; standing still scores 1.18).", "",
               *_cell_rows(cells, declared, resamples), ""]
-    paper = ("random", "nsga2", "moead")
-    complete_scenarios = [sc for sc in SCENARIOS if all(cells.get((m, sc)) for m in paper)]
-    if complete_scenarios:
-        by_method = {m: {sc: _scores(cells[(m, sc)]) for sc in complete_scenarios} for m in paper}
-        lines += [f"Across {', '.join(complete_scenarios)} (rliable's estimators, stratified over scenarios):", "",
-                  "| method | IQM (95% stratified bootstrap) | P(improvement over random) (95%) |", "|---|---|---|"]
-        for method, scores in by_method.items():
-            value, low, high = stratified_iqm(scores, resamples=resamples)
-            poi = "" if method == "random" else "{:.2f} [{:.2f}, {:.2f}]".format(
-                *probability_of_improvement_interval(scores, by_method["random"], resamples=resamples))
-            lines.append(f"| {method} | {value:.3f} [{low:.3f}, {high:.3f}] | {poi} |")
-        lines.append("")
+    lines += [*_aggregate_rows(cells, resamples), *budget_lines(trials)]
     if not gaps:
         lines += ["## Family A (Holm over 12)", "", *_test_rows(family_tests(cells, A)), "",
                   "## Family B (Holm over 2)", "", *_test_rows(family_tests(cells, B)), ""]

@@ -1,5 +1,6 @@
 """The comparison's figures: bars of each final metric per scenario, the grid distance against
-coverage and by planar speed, and the evaluation and reward curves with std bands."""
+coverage and by planar speed, the performance profiles of the per-command distances, and the
+evaluation and reward curves with std bands."""
 
 from __future__ import annotations
 
@@ -13,15 +14,18 @@ from mol_torchrl.metrics import command_grid
 from mol_torchrl.plots import plt
 from mol_torchrl.reporting.comparison import logs_per_command, planar_speed, second_half_mean, summary
 from mol_torchrl.reporting.metrics import FINAL, PREDICTORS
+from mol_torchrl.reporting.statistics import performance_profile_interval
 from mol_torchrl.reporting.trials import group, methods_in
 
-FIGURES = ("grid_vs_coverage", "grid_by_speed", "eval_curves", "reward_curves")  # besides the bars of each FINAL metric
+# besides the bars of each FINAL metric
+FIGURES = ("grid_vs_coverage", "grid_by_speed", "performance_profiles", "eval_curves", "reward_curves")
 
 def figures(trials: list[dict], out: Path) -> list[Path]:
     """Distance, density and falls bars per scenario; grid distance against coverage and against
-    the command's speed; grid distance against simulations (the evaluations during training) and
-    reward curves, mean +- std over seeds. Each call first removes the figures an earlier one drew:
-    a figure with nothing to draw is then absent, never stale (compare.py embeds what is there)."""
+    the command's speed; the performance profiles of the per-command grid distances; grid distance
+    against simulations (the evaluations during training) and reward curves, mean +- std over seeds.
+    Each call first removes the figures an earlier one drew: a figure with nothing to draw is then
+    absent, never stale (compare.py embeds what is there)."""
     out.mkdir(parents=True, exist_ok=True)
     path = {name: out / f"{name}.png" for name in (*(m.key for m in FINAL), *FIGURES)}  # each name once
     for old in path.values():
@@ -48,7 +52,8 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         plt.close(fig)
         paths.append(path[metric])
     for drawn in (_coverage_scatter(trials, methods, scenarios, path["grid_vs_coverage"]),
-                  _speed_profiles(trials, methods, scenarios, path["grid_by_speed"])):
+                  _speed_profiles(trials, methods, scenarios, path["grid_by_speed"]),
+                  _performance_profiles(trials, methods, scenarios, path["performance_profiles"])):
         if drawn is not None:
             paths.append(drawn)
     for name, ylabel in (("eval_curves", "grid mean distance"), ("reward_curves", "mean reward per step")):
@@ -165,6 +170,44 @@ def _speed_profiles(trials: list[dict], methods: list[str], scenarios: list[str]
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6)
     axes[0][0].set_ylabel("grid distance")
+    fig.tight_layout()
+    if drew:
+        fig.savefig(path)
+    plt.close(fig)
+    return path if drew else None
+
+def _performance_profiles(trials: list[dict], methods: list[str], scenarios: list[str], path: Path,
+                          resamples: int = 2_000) -> Path | None:
+    """rliable's performance profile over the final grid's per-command distances (draw 0): for each
+    tau, the fraction of the grid's commands a method tracks within distance tau (higher is better),
+    averaged over its runs, with a 95% bootstrap band over runs; a panel per scenario, and standing
+    still's profile (its distance is |c|). No figure when no cell has every run's per-command results."""
+    groups = group(trials)
+    still = np.linalg.norm(command_grid().numpy(), axis=1)
+    logged = [t["metrics"]["grid_distance_per_command"] for t in trials if logs_per_command(t["metrics"])]
+    top = max([still.max(), *(max(d) for d in logged)])  # a policy that runs the wrong way may exceed |c|
+    thresholds = np.linspace(0.0, math.ceil(top * 10) / 10, 91)
+    fig, axes = plt.subplots(1, len(scenarios), figsize=(4 * len(scenarios), 3.2), dpi=120, squeeze=False,
+                             sharey=True)
+    drew = False
+    for ax, scenario in zip(axes[0], scenarios):
+        for i, method in enumerate(methods):
+            runs = groups.get((method, scenario), [])
+            if not runs or not all(logs_per_command(r["metrics"]) for r in runs):
+                continue
+            distances = [r["metrics"]["grid_distance_per_command"] for r in runs]
+            point, low, high = performance_profile_interval(distances, thresholds, resamples=resamples)
+            ax.plot(thresholds, point, lw=1.2, color=f"C{i % 10}", label=f"{method} ({len(runs)})")
+            if len(runs) > 1:
+                ax.fill_between(thresholds, low, high, color=f"C{i % 10}", alpha=0.12)
+            drew = True
+        ax.plot(thresholds, [float((still <= tau).mean()) for tau in thresholds], "k--", lw=0.8,
+                label="standing still")
+        ax.set_title(scenario)
+        ax.set_xlabel("distance tau")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6)
+    axes[0][0].set_ylabel("fraction of grid commands within tau")
     fig.tight_layout()
     if drew:
         fig.savefig(path)

@@ -132,3 +132,22 @@ def performance_profile(distances, thresholds: Sequence[float]) -> np.ndarray:
     below tau: the lower-is-better form of rliable's performance profile."""
     d = np.asarray(distances, dtype=float).reshape(-1)
     return np.array([float((d <= tau).mean()) for tau in thresholds])
+
+
+def performance_profile_interval(runs, thresholds: Sequence[float], confidence: float = 0.95,
+                                 resamples: int = RESAMPLES, seed: int = 0
+                                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`performance_profile` of ``runs`` (a row of per-command distances per run, the same
+    commands in each) with rliable's percentile bootstrap band: the runs drawn with replacement,
+    the commands of a drawn run kept together (they share its policy). NaN bands for one run."""
+    d = np.asarray(runs, dtype=float)
+    if d.ndim != 2 or not d.size:
+        raise ValueError(f"performance_profile_interval: runs of shape {d.shape}; expected (runs, commands).")
+    tau = np.asarray(thresholds, dtype=float)
+    per_run = (d[:, :, None] <= tau[None, None, :]).mean(1)  # (runs, thresholds)
+    point = per_run.mean(0)
+    if len(d) < 2:
+        return point, np.full_like(point, math.nan), np.full_like(point, math.nan)
+    draws = per_run[np.random.default_rng(seed).integers(0, len(d), (resamples, len(d)))].mean(1)
+    low, high = np.quantile(draws, [0.5 - confidence / 2, 0.5 + confidence / 2], axis=0)
+    return point, low, high
