@@ -6,8 +6,10 @@
 #   nohup benchmarks/run_family.sh /work/family "$PWD" >> runs/family.log 2>&1 &
 #
 # Rerun it after a stop: finished trials are skipped, checkpointed ones resume. First the two
-# exploratory adr+episodes runs on seed 50 (do its bounds move?), then the family, stage by stage,
-# seed index by seed index across its cells; two trials at a time, one MuJoCo thread each.
+# exploratory adr+episodes runs on seed 50 (do its bounds move?), then the family's declared
+# cells, seed index by seed index across them; then the budget sensitivity (its run half first),
+# before the exploratory nominal cells, which the protocol cuts first when compute runs short.
+# Two trials at a time, one MuJoCo thread each.
 set -euo pipefail
 frozen=$(cd "$1" && pwd)
 main=$(cd "$2" && pwd)
@@ -21,4 +23,7 @@ export PYTHONPATH=$frozen  # the frozen commit's package, whatever the venv has 
 "$python" recipes/compare.py --methods adr+episodes --scenarios nominal limited --seeds 50 --trial-preset quick \
   --trial-args "--threads 1" --workers 2 --out "$main/benchmarks/results/adr-episodes-seed50" --no-section \
   || echo "the seed-50 runs' report failed; their trials are what matters: going on"
+"$python" recipes/compare.py --preset family --scenarios limited back run --out "$main/benchmarks/results/family" \
+  --no-section
+PYTHONPATH=$main "$python" "$main/benchmarks/run_sensitivity.py" --frozen "$frozen" --no-section  # this checkout's runner
 "$python" recipes/compare.py --preset family --out "$main/benchmarks/results/family" --no-section

@@ -4,7 +4,7 @@ they are complete (checked by hand), and no pooling across commits not declared 
 import numpy as np
 import pytest
 
-from mol_torchrl.reporting.family import PRIMARY, A, B, budget_lines, family_report, family_tests, missing
+from mol_torchrl.reporting.family import PRIMARY, SECONDARY, A, B, budget_lines, family_report, family_tests, missing
 from mol_torchrl.reporting.statistics import holm, probability_of_improvement, welch
 from mol_torchrl.reporting.trials import group
 
@@ -21,8 +21,8 @@ DECLARED = {(m, sc): SEEDS for m, by in MEANS.items() for sc in by}
 def trial(method, scenario, seed, commit=FROZEN, host="h1"):
     value = MEANS[method][scenario] + (0.01, -0.02, 0.015)[seed]
     return {"method": method, "scenario": scenario, "seed": seed,
-            "metrics": {PRIMARY: value, "provenance": {"commit": commit, "dirty": False, "hostname": host,
-                                                       "cpu_model": "X"}}}
+            "metrics": {PRIMARY: value, SECONDARY: value / 2,
+                        "provenance": {"commit": commit, "dirty": False, "hostname": host, "cpu_model": "X"}}}
 
 
 def all_trials(**changes):
@@ -37,6 +37,8 @@ def test_a_partial_family_is_descriptive_only():
     assert "Family A" not in text and "Holm p" not in text
     assert "| moead | run | 2 (3) | 0.595 +- 0.021 |" in text  # 0.61 and 0.58: mean 0.595, sd 0.03 / sqrt(2)
     assert "| moead | run | 2 (3) | 0.595 +- 0.021 | [0.580, 0.610] | fffffff | h1 (X): 0,1 |" in text
+    assert "Secondary metric, exploratory (H-population)" in text
+    assert "| moead | run | 2 | 0.297 +- 0.011 |" in text  # half the primary's values: 0.305 and 0.29
 
 
 def test_a_complete_family_runs_both_holm_families_with_their_answers():

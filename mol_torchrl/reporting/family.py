@@ -33,6 +33,7 @@ from mol_torchrl.reporting.statistics import (
 from mol_torchrl.reporting.trials import group
 
 PRIMARY = "grid_mean_distance_over_draws"  # the protocol's primary metric (K = 5 draws)
+SECONDARY = "population_mean_distance_over_draws"  # H-population's metric: exploratory, no test declared
 SCENARIOS = ("limited", "back", "run")
 A = [(mol, base, sc) for sc in SCENARIOS for mol in ("nsga2", "moead") for base in ("random", "adr+episodes")]
 B = [("nsga2+magnitude+immigrants50", "random", sc) for sc in ("limited", "back")]
@@ -42,8 +43,8 @@ PAPER = dict(simulations=45_000, control_period=0.1, episode_s=40.0)  # the pape
 Declared = Mapping[tuple[str, str], Iterable[int]]  # (method, scenario) -> the seeds declared
 
 
-def _scores(runs: list[dict]) -> np.ndarray:
-    return np.array([r["metrics"][PRIMARY] for r in runs], dtype=float)
+def _scores(runs: list[dict], metric: str = PRIMARY) -> np.ndarray:
+    return np.array([r["metrics"][metric] for r in runs], dtype=float)
 
 
 def missing(trials: list[dict], declared: Declared) -> dict[tuple[str, str], list[int]]:
@@ -84,6 +85,23 @@ def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, 
         rows.append(f"| {method} | {scenario} | {len(x)} ({len(list(seeds))}) | {spread} | {interval} | "
                     f"{commits} | {hosts} |")
     return rows
+
+
+def _secondary_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared) -> list[str]:
+    """H-population's metric per cell, descriptive: n, mean +- std (no test: the protocol declares
+    none; each method is scored on its own final population, so easy populations score low)."""
+    rows = []
+    for cell in declared:
+        runs = [r for r in cells.get(cell, []) if SECONDARY in r["metrics"]]
+        x = _scores(runs, SECONDARY)
+        if len(x):
+            spread = f"{x.mean():.3f} +- {x.std(ddof=1):.3f}" if len(x) > 1 else f"{x[0]:.3f}"
+            rows.append(f"| {cell[0]} | {cell[1]} | {len(x)} | {spread} |")
+    if not rows:
+        return []
+    return [f"Secondary metric, exploratory (H-population): `{SECONDARY}`, each method's final population "
+            "(Random's and ADR's: NSGA-II survival over the commands they told, as the paper does).", "",
+            "| method | scenario | n | mean +- std |", "|---|---|---|---|", *rows, ""]
 
 
 def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int) -> list[str]:
@@ -163,7 +181,7 @@ def family_report(trials: list[dict], declared: Declared, frozen: str,
                   "Descriptive only: the declared tests run once, when every cell is complete.**", ""]
     lines += [f"Primary metric: `{PRIMARY}` (lower is better; standing still scores 1.18).", "",
               *_cell_rows(cells, declared, resamples), ""]
-    lines += [*_aggregate_rows(cells, resamples), *budget_lines(trials)]
+    lines += [*_aggregate_rows(cells, resamples), *_secondary_rows(cells, declared), *budget_lines(trials)]
     if not gaps:
         lines += ["## Family A (Holm over 12)", "", *_test_rows(family_tests(cells, A)), "",
                   "## Family B (Holm over 2)", "", *_test_rows(family_tests(cells, B)), ""]
