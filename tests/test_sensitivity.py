@@ -4,8 +4,10 @@ missing, and the report's numbers by hand. A stand-in recipe writes the extended
 finished run resumed to a longer budget is tests/test_resume.py's)."""
 
 import json
+import shutil
 import subprocess
 import sys
+import tarfile
 from pathlib import Path
 
 import pytest
@@ -44,6 +46,7 @@ def family_trial(trials: Path, method: str, scenario: str, seed: int, value: flo
     curve = [{"simulations": 10_000, "grid_distance": value + 0.2}, {"simulations": 20_000, "grid_distance": value}]
     (trial / "metrics.json").write_text(json.dumps({"schema_version": 2, PRIMARY: value, "simulations": 20_000,
                                                      "eval_curve": curve}))
+    (trial / "config.json").write_text(json.dumps({"seed": seed}))
     (trial / "eval_curve.png").write_bytes(b"a figure the report redraws")
     return trial
 
@@ -89,6 +92,33 @@ def test_finished_family_trials_are_extended_in_copies_and_a_rerun_runs_nothing(
     assert "**Partial: 4 of 12" in again and "Failed" not in again  # the failed one, run again, finished
     assert "| nsga2 | run | 2 | 0.680 +- 0.028 | 0.580 +- 0.028 | -0.100 +- 0.000 |" in again
     assert "| run | family's (20,000) | -0.240 " in again and "| run | extended (45,000) | -0.340 " in again
+
+
+def test_on_a_new_machine_an_extension_starts_from_the_archived_checkpoint(tmp_path, frozen, monkeypatch):
+    """--archive keeps a finished trial's last checkpoint, logs and records in one file; where the
+    family trial's checkpoints are gone (a new machine: git kept its records only), the copy is made
+    from that file and resumes; a trial with neither is reported missing, never trained afresh."""
+    family, out = tmp_path / "family", tmp_path / "sensitivity"
+    monkeypatch.setenv("PRIMARY", PRIMARY)
+    for method in ("random", "nsga2"):
+        (family_trial(family, method, "limited", 0, 0.8) / "logs").mkdir()
+    (family / "random-limited-seed0" / "logs" / "mean_reward.csv").write_text("8,0.5\n")
+    run_sensitivity.main(["--archive", "--family", str(family), "--out", str(out)])
+    saved = out / "sources" / "random-limited-seed0.tar.gz"
+    with tarfile.open(saved) as tar:
+        names = tar.getnames()
+    assert {"config.json", "metrics.json", "logs/mean_reward.csv", "checkpoints/checkpoint-000000000400"} <= set(names)
+    (out / "sources" / "nsga2-limited-seed0.tar.gz").unlink()  # nsga2's: never archived
+    for method in ("random", "nsga2"):
+        shutil.rmtree(family / f"{method}-limited-seed0" / "checkpoints")
+    text = run_sensitivity.main(["--frozen", str(frozen), "--allow-changes", "--family", str(family),
+                                 "--out", str(out), "--no-section"])
+    copy = out / "trials" / "random-limited-seed0"
+    assert json.loads((copy / "starts.jsonl").read_text())["argv"][-1] == "--resume"  # the archive's checkpoint
+    assert (copy / "logs" / "mean_reward.csv").read_text() == "8,0.5\n"
+    assert "No checkpoint to resume (neither on this machine nor archived; missing): nsga2-limited-seed0." in text
+    assert not (out / "trials" / "nsga2-limited-seed0").exists()
+    assert "| random | limited | 1 | 0.800 | 0.800 | 0.000 |" in text
 
 
 def test_a_frozen_worktree_with_changes_is_refused(tmp_path, frozen, capsys):

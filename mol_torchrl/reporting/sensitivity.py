@@ -68,16 +68,18 @@ def ranking_rows(pairs: list[Pair]) -> list[str]:
     return rows if len(rows) > 2 else []
 
 
-def sensitivity_report(pairs: list[Pair], waiting: list[str], failed: list[str]) -> str:
+def sensitivity_report(pairs: list[Pair], waiting: list[str], failed: list[str], lost: list[str] = ()) -> str:
     """The markdown report: the pairs' table, the ranking at each budget, and what is missing."""
     lines = ["Exploratory (benchmarks/protocol.md, \"Budget sensitivity\"): family trials resumed from their final "
              f"checkpoints to {TOTAL:,} simulations in a copy of their directories (`--resume --total-simulations "
              f"{TOTAL}`), by the frozen commit; primary metric `{PRIMARY}`, lower is better. n = 3 a cell at most: "
              "descriptive, no test.", ""]
-    if waiting or failed:
+    if waiting or failed or lost:
         lines += [f"**Partial: {len(pairs)} of {len(CELLS)} extensions finished.**" +
                   (f" Waiting: {', '.join(waiting)}." if waiting else "") +
-                  (f" Failed three times (missing): {', '.join(failed)}." if failed else ""), ""]
+                  (f" Failed three times (missing): {', '.join(failed)}." if failed else "") +
+                  (f" No checkpoint to resume (neither on this machine nor archived; missing): {', '.join(lost)}."
+                   if lost else ""), ""]
     if pairs:
         lines += [*sensitivity_rows(pairs), "", *ranking_rows(pairs), "",
                   "The figure: the extensions' evaluation curves (the training-time grid evaluation, mean +- std "
