@@ -6,20 +6,18 @@ finished run resumed to a longer budget is tests/test_resume.py's)."""
 import json
 import shutil
 import subprocess
-import sys
 import tarfile
 from pathlib import Path
 
 import pytest
 import torch
+from scripts import load
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 
 from mol_torchrl.reporting.family import PRIMARY
 from mol_torchrl.reporting.sensitivity import CELLS, ranking_rows, sensitivity_rows
 
-ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT / "benchmarks"))
-import run_sensitivity  # noqa: E402
+run_sensitivity = load("benchmarks/run_sensitivity.py")
 
 # the frozen worktree's recipe, standing in: each start logged; "extends" a run by writing its
 # metrics at --total-simulations, nsga2's 0.1 lower at the end; a run named in FAIL never finishes
