@@ -23,7 +23,9 @@ export PYTHONPATH=$frozen  # the frozen commit's package, whatever the venv has 
 "$python" recipes/compare.py --methods adr+episodes --scenarios nominal limited --seeds 50 --trial-preset quick \
   --trial-args "--threads 1" --workers 2 --out "$main/benchmarks/results/adr-episodes-seed50" --no-section \
   || echo "the seed-50 runs' report failed; their trials are what matters: going on"
+# a stage that fails (a trial failed three times: reported missing) does not stop the next
 "$python" recipes/compare.py --preset family --scenarios limited back run --out "$main/benchmarks/results/family" \
-  --no-section
-PYTHONPATH=$main "$python" "$main/benchmarks/run_sensitivity.py" --frozen "$frozen" --no-section  # this checkout's runner
+  --no-section || echo "the declared cells' run ended with a failure; going on"
+PYTHONPATH=$main "$python" "$main/benchmarks/run_sensitivity.py" --frozen "$frozen" --no-section \
+  || echo "the budget sensitivity ended with a failure; going on"  # this checkout's runner, the frozen recipe
 "$python" recipes/compare.py --preset family --out "$main/benchmarks/results/family" --no-section

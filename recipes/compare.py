@@ -28,7 +28,7 @@ from pathlib import Path
 import mol_torchrl
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
-from mol_torchrl.reporting.family import family_report
+from mol_torchrl.reporting.family import FROZEN, family_report
 from mol_torchrl.run.records import upgrade
 from mol_torchrl.trials import run_trial
 
@@ -47,7 +47,6 @@ FAMILY = [
      ("moead", ["nominal"], list(range(5)))],
 ]
 
-FROZEN = "6c58a87c6bd40ad4b6f3d50f4b8841327cb5786d"  # the commit that added benchmarks/protocol.md
 DECLARED = {(method, scenario): seeds for method, scenarios, seeds in FAMILY[0] for scenario in scenarios}
 
 PRESETS = {

@@ -82,16 +82,27 @@ def test_the_report_aggregates_each_method_over_the_scenarios_it_shares_with_ran
     text = family_report(all_trials(), DECLARED, FROZEN, resamples=RESAMPLES)
     rows = {line.split(" | ")[0].strip("| "): line.split(" | ") for line in text.splitlines()
             if line.startswith("| ") and " | limited, back" in line}
-    assert set(rows) == set(MEANS)  # the adaptive ADR and the variant too, not the paper's three only
+    assert set(rows) == set(MEANS) - {"random"}  # the adaptive ADR and the variant too; random is each row's side
     assert rows["nsga2+magnitude+immigrants50"][1] == "limited, back"  # its two scenarios, random's in them
     assert rows["adr+episodes"][1] == "limited, back, run"
-    # adr+episodes (1.1 + offsets) is worse than random (<= 0.915) in every pairing: P = 0
-    assert rows["adr+episodes"][3].startswith("0.00 [0.00, 0.00]")
-    scores = lambda m, scs: {sc: [MEANS[m][sc] + o for o in (0.01, -0.02, 0.015)] for sc in scs}  # noqa: E731
-    by_hand = probability_of_improvement(scores("nsga2", ("limited", "back", "run")),
-                                         scores("random", ("limited", "back", "run")))
-    assert by_hand == pytest.approx((0 + 0.5 + 1) / 3)  # worse in limited, ties in back, better in run
-    assert rows["nsga2"][3].startswith(f"{by_hand:.2f} [")
+    assert rows["adr+episodes"][4].startswith("0.00 [0.00, 0.00]")  # worse than random in every pairing
+    # random's IQM over the variant's two scenarios, not its three: the six values 0.61 0.58 0.615 0.91
+    # 0.88 0.915, whose middle half (trim 1 of 6 each side, scipy's trim_mean 0.25) is 0.61 0.615 0.88 0.91
+    assert rows["nsga2+magnitude+immigrants50"][3].startswith(f"{(0.61 + 0.615 + 0.88 + 0.91) / 4:.3f} [")
+
+
+def test_the_probability_of_improvement_is_that_of_a_lower_distance():
+    from mol_torchrl.reporting.family import _aggregate_rows
+
+    def runs(method, values):
+        return [{"method": method, "scenario": "run", "seed": k, "metrics": {PRIMARY: v}} for k, v in enumerate(values)]
+
+    # nsga2's distances below random's in 5 of the 6 pairings (0.7 > 0.65 the one above): P = 5/6;
+    # reversed, or as P(higher), it would read 1/6
+    cells = group(runs("random", [0.8, 0.9, 0.65]) + runs("nsga2", [0.6, 0.7]))
+    (row,) = [line for line in _aggregate_rows(cells, RESAMPLES) if line.startswith("| nsga2 |")]
+    assert row.split(" | ")[4].startswith(f"{5 / 6:.2f} [")
+    assert probability_of_improvement({"run": [0.6, 0.7]}, {"run": [0.8, 0.9, 0.65]}) == pytest.approx(5 / 6)
 
 
 def test_the_budget_is_read_from_the_trials_records():

@@ -3,6 +3,7 @@ it extends, in a copy, by the frozen worktree's recipe, what it skips on a rerun
 missing, and the report's numbers by hand. A stand-in recipe writes the extended metrics (a real
 finished run resumed to a longer budget is tests/test_resume.py's)."""
 
+import argparse
 import json
 import shutil
 import subprocess
@@ -14,13 +15,16 @@ import torch
 from scripts import load
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 
-from mol_torchrl.reporting.family import PRIMARY
+from mol_torchrl.reporting.family import FROZEN, PRIMARY
 from mol_torchrl.reporting.sensitivity import CELLS, ranking_rows, sensitivity_rows
+from mol_torchrl.trials import last_checkpoint
 
 run_sensitivity = load("benchmarks/run_sensitivity.py")
+ROOT = Path(__file__).resolve().parents[1]
 
-# the frozen worktree's recipe, standing in: each start logged; "extends" a run by writing its
-# metrics at --total-simulations, nsga2's 0.1 lower at the end; a run named in FAIL never finishes
+# the frozen worktree's recipe, standing in: each start logged; a resume "extends" the run (its
+# config records the resume, its metrics reach --total-simulations, nsga2's end 0.1 lower); a start
+# without --resume trains afresh (a curve of its own); a run named in FAIL never finishes
 RECIPE = '''
 import json, os, sys
 from pathlib import Path
@@ -30,10 +34,17 @@ with (out / "starts.jsonl").open("a") as log:
     log.write(json.dumps({"argv": args, "pythonpath": os.environ.get("PYTHONPATH"), "cwd": os.getcwd()}) + "\\n")
 if out.name in os.environ.get("FAIL", "").split(","):
     sys.exit(1)
-m = json.loads((out / "metrics.json").read_text())
-end = m["eval_curve"][-1]["grid_distance"] - (0.1 if out.name.startswith("nsga2") else 0.0)
-m.update(simulations=total, eval_curve=m["eval_curve"] + [{"simulations": total, "grid_distance": end}])
-m[os.environ["PRIMARY"]] = end
+if "--resume" not in args:
+    m = {"simulations": total, "eval_curve": [{"simulations": total, "grid_distance": 0.5}]}
+else:
+    config = json.loads((out / "config.json").read_text())
+    config["resumed"].append({"commit": "s" * 40})
+    (out / "config.json").write_text(json.dumps(config))
+    m = json.loads((out / "metrics.json").read_text())
+    end = m["eval_curve"][-1]["grid_distance"] - (0.1 if out.name.startswith("nsga2") else 0.0)
+    m["eval_curve"] = m["eval_curve"] + [{"simulations": total, "grid_distance": end}]
+m.update(simulations=total, provenance={"commit": "s" * 40, "dirty": False, "hostname": "h2", "cpu_model": "Y"})
+m[os.environ["PRIMARY"]] = m["eval_curve"][-1]["grid_distance"]
 (out / "metrics.json").write_text(json.dumps(m))
 '''
 
@@ -44,7 +55,8 @@ def family_trial(trials: Path, method: str, scenario: str, seed: int, value: flo
     curve = [{"simulations": 10_000, "grid_distance": value + 0.2}, {"simulations": 20_000, "grid_distance": value}]
     (trial / "metrics.json").write_text(json.dumps({"schema_version": 2, PRIMARY: value, "simulations": 20_000,
                                                      "eval_curve": curve}))
-    (trial / "config.json").write_text(json.dumps({"seed": seed}))
+    (trial / "config.json").write_text(json.dumps({"curriculum": method, "scenario": scenario, "seed": seed,
+                                                    "resumed": []}))
     (trial / "eval_curve.png").write_bytes(b"a figure the report redraws")
     return trial
 
@@ -65,7 +77,7 @@ def test_finished_family_trials_are_extended_in_copies_and_a_rerun_runs_nothing(
     before = {p: p.read_bytes() for p in family.rglob("*") if p.is_file()}
     monkeypatch.setenv("FAIL", "nsga2-run-seed1")
     monkeypatch.setenv("PRIMARY", PRIMARY)
-    args = ["--frozen", str(frozen), "--allow-changes", "--family", str(family), "--out", str(out), "--no-section"]
+    args = ["--frozen", str(frozen), "--any-worktree", "--family", str(family), "--out", str(out), "--no-section"]
     text = run_sensitivity.main(args)
     assert {p: p.read_bytes() for p in family.rglob("*") if p.is_file()} == before  # the family only read
     copy = out / "trials" / "random-run-seed0"
@@ -78,7 +90,7 @@ def test_finished_family_trials_are_extended_in_copies_and_a_rerun_runs_nothing(
     waiting = [f"{m}-{sc}-seed{s}" for m, sc, s in CELLS if not (sc == "run" and s < 2)]
     assert f"**Partial: 3 of 12 extensions finished.** Waiting: {', '.join(waiting)}. Failed three times " \
            "(missing): nsga2-run-seed1." in text
-    assert "| random | run | 2 | 0.920 +- 0.028 | 0.920 +- 0.028 | 0.000 +- 0.000 |" in text
+    assert "| random | run | 2 | 0.920 +- 0.028 | 0.920 +- 0.028 | 0.000 +- 0.000 | sssssss | h2 (Y): 0,1 |" in text
     assert "| nsga2 | run | 1 | 0.700 | 0.600 | -0.100 |" in text
     assert (out / "eval_curves.png").stat().st_size > 10_000 and (out / "report.md").read_text() == text
 
@@ -90,6 +102,20 @@ def test_finished_family_trials_are_extended_in_copies_and_a_rerun_runs_nothing(
     assert "**Partial: 4 of 12" in again and "Failed" not in again  # the failed one, run again, finished
     assert "| nsga2 | run | 2 | 0.680 +- 0.028 | 0.580 +- 0.028 | -0.100 +- 0.000 |" in again
     assert "| run | family's (20,000) | -0.240 " in again and "| run | extended (45,000) | -0.340 " in again
+
+    # a copy holding only the shorter run's records (cut short, or committed and cloned elsewhere)
+    # is remade from the family trial and resumed, never started afresh with the recipe's defaults
+    shutil.rmtree(copy)
+    copy.mkdir()
+    for record in ("metrics.json", "config.json"):
+        shutil.copy(family / "random-run-seed0" / record, copy / record)
+    third = run_sensitivity.main(args)
+    assert json.loads((copy / "starts.jsonl").read_text())["argv"][-1] == "--resume" and last_checkpoint(copy)
+    assert "| random | run | 2 | 0.920 +- 0.028 | 0.920 +- 0.028 | 0.000 +- 0.000 |" in third
+    config = json.loads((copy / "config.json").read_text())
+    (copy / "config.json").write_text(json.dumps({**config, "seed": 7}))  # another trial's extension
+    with pytest.raises(ValueError, match="is not an extension of .*random-run-seed0: config .*7"):
+        run_sensitivity.main([*args, "--report-only"])
 
 
 def test_on_a_new_machine_an_extension_starts_from_the_archived_checkpoint(tmp_path, frozen, monkeypatch):
@@ -109,7 +135,7 @@ def test_on_a_new_machine_an_extension_starts_from_the_archived_checkpoint(tmp_p
     (out / "sources" / "nsga2-limited-seed0.tar.gz").unlink()  # nsga2's: never archived
     for method in ("random", "nsga2"):
         shutil.rmtree(family / f"{method}-limited-seed0" / "checkpoints")
-    text = run_sensitivity.main(["--frozen", str(frozen), "--allow-changes", "--family", str(family),
+    text = run_sensitivity.main(["--frozen", str(frozen), "--any-worktree", "--family", str(family),
                                  "--out", str(out), "--no-section"])
     copy = out / "trials" / "random-limited-seed0"
     assert json.loads((copy / "starts.jsonl").read_text())["argv"][-1] == "--resume"  # the archive's checkpoint
@@ -119,18 +145,26 @@ def test_on_a_new_machine_an_extension_starts_from_the_archived_checkpoint(tmp_p
     assert "| random | limited | 1 | 0.800 | 0.800 | 0.000 |" in text
 
 
-def test_a_frozen_worktree_with_changes_is_refused(tmp_path, frozen, capsys):
+def test_only_the_frozen_commit_unchanged_may_extend(tmp_path, frozen, capsys):
     git = ["git", "-c", "user.name=t", "-c", "user.email=t@t"]
     subprocess.run([*git, "init", "-q"], cwd=frozen, check=True)
     subprocess.run([*git, "add", "."], cwd=frozen, check=True)
-    subprocess.run([*git, "commit", "-qm", "frozen"], cwd=frozen, check=True)
-    (frozen / "recipes" / "ppo_mol.py").write_text("# changed\n")
+    subprocess.run([*git, "commit", "-qm", "another commit"], cwd=frozen, check=True)
     with pytest.raises(SystemExit):
         run_sensitivity.main(["--frozen", str(frozen), "--out", str(tmp_path / "out"), "--no-section"])
-    assert "has changes to tracked files" in capsys.readouterr().err
+    assert f"not the frozen {FROZEN}" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         run_sensitivity.main(["--frozen", str(tmp_path), "--out", str(tmp_path / "out"), "--no-section"])
     assert "expected the frozen commit's worktree" in capsys.readouterr().err
+    clone = tmp_path / "clone"  # the frozen commit itself, from this repository's history
+    if subprocess.run(["git", "clone", "-q", "--shared", "--no-checkout", str(ROOT), str(clone)]).returncode or \
+            subprocess.run(["git", "checkout", "-q", FROZEN], cwd=clone).returncode:
+        pytest.skip(f"this checkout's history lacks the frozen commit {FROZEN[:7]}")
+    run_sensitivity.check_frozen(argparse.ArgumentParser(), clone, any_worktree=False)  # accepted
+    (clone / "recipes" / "ppo_mol.py").write_text("# changed\n")
+    with pytest.raises(SystemExit):
+        run_sensitivity.check_frozen(argparse.ArgumentParser(), clone, any_worktree=False)
+    assert "has changes to tracked files" in capsys.readouterr().err
 
 
 def test_the_ranking_at_each_budget_by_hand():
@@ -150,4 +184,4 @@ def test_the_ranking_at_each_budget_by_hand():
     assert (low, high) == pytest.approx((-0.100 - 4.303 * 0.02828, -0.100 + 4.303 * 0.02828), abs=2e-3)
     table = sensitivity_rows(pairs)
     # random's changes per seed: 0.52 - 0.58 and 0.48 - 0.62, mean -0.10, sd 0.04 * sqrt(2)
-    assert "| random | limited | 2 | 0.600 +- 0.028 | 0.500 +- 0.028 | -0.100 +- 0.057 |" in table
+    assert "| random | limited | 2 | 0.600 +- 0.028 | 0.500 +- 0.028 | -0.100 +- 0.057 | unknown |" in "\n".join(table)

@@ -32,6 +32,7 @@ from mol_torchrl.reporting.statistics import (
 )
 from mol_torchrl.reporting.trials import group
 
+FROZEN = "6c58a87c6bd40ad4b6f3d50f4b8841327cb5786d"  # the commit that added benchmarks/protocol.md
 PRIMARY = "grid_mean_distance_over_draws"  # the protocol's primary metric (K = 5 draws)
 SECONDARY = "population_mean_distance_over_draws"  # H-population's metric: exploratory, no test declared
 SCENARIOS = ("limited", "back", "run")
@@ -106,49 +107,48 @@ def _secondary_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Decla
 
 def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int) -> list[str]:
     """rliable's aggregates of each method over the scenarios it shares with random: the IQM with its
-    stratified bootstrap interval, and the probability of improvement over random with its own."""
+    stratified bootstrap interval beside random's over the same scenarios (rows over different
+    scenarios do not compare), and the probability of improvement over random with its interval."""
     baseline = {sc: _scores(cells[("random", sc)]) for sc in SCENARIOS if cells.get(("random", sc))}
     rows = []
     for method in dict.fromkeys(m for m, _ in cells):
         scores = {sc: _scores(cells[(method, sc)]) for sc in baseline if cells.get((method, sc))}
-        if not scores:
+        if not scores or method == "random":
             continue
-        value, low, high = stratified_iqm(scores, resamples=resamples)
-        poi = "" if method == "random" else "{:.2f} [{:.2f}, {:.2f}]".format(
-            *probability_of_improvement_interval(scores, {sc: baseline[sc] for sc in scores}, resamples=resamples))
-        rows.append(f"| {method} | {', '.join(scores)} | {value:.3f} [{low:.3f}, {high:.3f}] | {poi} |")
+        random = {sc: baseline[sc] for sc in scores}
+        iqms = ["{:.3f} [{:.3f}, {:.3f}]".format(*stratified_iqm(s, resamples=resamples)) for s in (scores, random)]
+        poi = probability_of_improvement_interval(scores, random, resamples=resamples)
+        poi = "{:.2f} [{:.2f}, {:.2f}]".format(*poi)
+        rows.append(f"| {method} | {', '.join(scores)} | {iqms[0]} | {iqms[1]} | {poi} |")
     if not rows:
         return []
-    return ["Aggregates (rliable's estimators, stratified over the scenarios named; each method's probability "
-            "of improvement over random in those same scenarios):", "",
-            "| method | scenarios | IQM (95% stratified bootstrap) | P(improvement over random) (95%) |",
-            "|---|---|---|---|", *rows, ""]
+    return ["Aggregates (rliable's estimators, stratified over the scenarios named; lower IQM is better):", "",
+            "| method | scenarios | IQM (95% stratified bootstrap) | random's IQM, same scenarios | "
+            "P(improvement over random) (95%) |", "|---|---|---|---|---|", *rows, ""]
 
 
 def budget_lines(trials: list[dict]) -> list[str]:
     """What fraction of the paper's experiment the trials are, read from their own records (each
-    value once; two where trials differ)."""
-    configs = [t["config"] for t in trials if t.get("config")]
-
-    def each(values, form: str = ",g") -> str:
-        found = sorted(set(values))
-        return " / ".join(format(v, form) for v in found) if found else "?"
-
+    value once; two where trials differ; nothing where the records lack the fields)."""
+    configs = [t["config"] for t in trials if {"control_period", "episode_steps"} <= set(t.get("config") or {})]
     simulations = [t["metrics"]["simulations"] for t in trials if "simulations" in t["metrics"]]
     told = [len(t["metrics"]["curriculum_curve"]) for t in trials if "curriculum_curve" in t["metrics"]]
     if not simulations or not told or not configs:
-        return []  # records without the budget's fields (older schemas): nothing to state
-    schedules = sorted({c["schedule_at"] for c in configs if c.get("schedule_at")})
-    reached = "; ".join(f"stages at generations {at.replace(',', ', ')}, of which "
-                        f"{', '.join(g for g in at.split(',') if int(g) < min(told))} reached" for at in schedules)
+        return []
+
+    def each(values, form: str = ",g") -> str:
+        return " / ".join(dict.fromkeys(format(v, form) for v in sorted(values)))  # as printed, once each
+
+    stages = "; ".join(f"stages at generations {at.replace(',', ', ')}, of which "
+                       f"{', '.join(g for g in at.split(',') if int(g) < min(told))} reached"
+                       for at in sorted({c["schedule_at"] for c in configs if c.get("schedule_at")}))
+    fraction = each((x / PAPER["simulations"] for x in simulations), ".2f")
     return [f"**Budget**, from the trials' records: {each(simulations)} simulations (the paper's "
-            f"{PAPER['simulations']:,}: {each((x / PAPER['simulations'] for x in simulations), '.2f')} of it), "
-            f"{each(c['control_period'] for c in configs)} s control period "
-            f"(the paper's {PAPER['control_period']:g} s), "
-            f"{each(c['episode_steps'] * c['control_period'] for c in configs)} s episodes "
-            f"(the paper's {PAPER['episode_s']:g} s), {each(told)} generations told the curriculum; its operator "
-            f"schedule has {reached or '?'}. A stage never reached is a part of the paper's method these trials "
-            "do not test.", ""]
+            f"{PAPER['simulations']:,}: {fraction} of it), {each(c['control_period'] for c in configs)} s control "
+            f"period (the paper's {PAPER['control_period']:g} s), "
+            f"{each(c['episode_steps'] * c['control_period'] for c in configs)} s episodes (the paper's "
+            f"{PAPER['episode_s']:g} s), {each(told)} generations told the curriculum; its operator schedule has "
+            f"{stages or '?'}. A stage never reached is a part of the paper's method these trials do not test.", ""]
 
 
 def _test_rows(rows: list[dict]) -> list[str]:

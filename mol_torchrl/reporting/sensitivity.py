@@ -17,6 +17,7 @@ import numpy as np
 
 from mol_torchrl.plots import plt
 from mol_torchrl.reporting.family import PRIMARY
+from mol_torchrl.reporting.pooling import cell_provenance, check_poolable
 from mol_torchrl.reporting.statistics import welch_interval
 from mol_torchrl.reporting.trials import group, methods_in
 
@@ -36,17 +37,22 @@ def _mean_std(x: np.ndarray) -> str:
 
 def sensitivity_rows(pairs: list[Pair]) -> list[str]:
     """Per method and scenario: n, the primary metric at the short and the long budget (mean +-
-    std over seeds) and the change per seed (long - short)."""
+    std over seeds), the change per seed (long - short), and the commits and hosts of the
+    extensions (every process that trained them); a cell whose extensions come from different
+    commits is refused, as the family's are."""
     short, long = group([s for s, _ in pairs]), group([x for _, x in pairs])
-    rows = ["| method | scenario | n | at the family's budget | extended | change per seed (extended - family) |",
-            "|---|---|---|---|---|---|"]
+    check_poolable(long)
+    rows = ["| method | scenario | n | at the family's budget | extended | change per seed (extended - family) | "
+            "extensions' commits | hosts: seeds |", "|---|---|---|---|---|---|---|---|"]
     for method in methods_in([s for s, _ in pairs]):
         for scenario in SCENARIOS:
             a = np.array([r["metrics"][PRIMARY] for r in short.get((method, scenario), [])])
             b = np.array([r["metrics"][PRIMARY] for r in long.get((method, scenario), [])])
             if len(a):
+                info = cell_provenance(long[(method, scenario)])
+                hosts = "; ".join(f"{h}: {','.join(map(str, s))}" for h, s in info["seeds_by_host"].items())
                 rows.append(f"| {method} | {scenario} | {len(a)} | {_mean_std(a)} | {_mean_std(b)} | "
-                            f"{_mean_std(b - a)} |")
+                            f"{_mean_std(b - a)} | {', '.join(c[:7] for c in info['commits'])} | {hosts} |")
     return rows
 
 
@@ -68,11 +74,12 @@ def ranking_rows(pairs: list[Pair]) -> list[str]:
     return rows if len(rows) > 2 else []
 
 
-def sensitivity_report(pairs: list[Pair], waiting: list[str], failed: list[str], lost: list[str] = ()) -> str:
+def sensitivity_report(pairs: list[Pair], waiting: list[str], failed: list[str], lost: list[str] = (),
+                       total: int = TOTAL) -> str:
     """The markdown report: the pairs' table, the ranking at each budget, and what is missing."""
     lines = ["Exploratory (benchmarks/protocol.md, \"Budget sensitivity\"): family trials resumed from their final "
-             f"checkpoints to {TOTAL:,} simulations in a copy of their directories (`--resume --total-simulations "
-             f"{TOTAL}`), by the frozen commit; primary metric `{PRIMARY}`, lower is better. n = 3 a cell at most: "
+             f"checkpoints to {total:,} simulations in a copy of their directories (`--resume --total-simulations "
+             f"{total}`), by the frozen commit; primary metric `{PRIMARY}`, lower is better. n = 3 a cell at most: "
              "descriptive, no test.", ""]
     if waiting or failed or lost:
         lines += [f"**Partial: {len(pairs)} of {len(CELLS)} extensions finished.**" +
