@@ -28,7 +28,7 @@ from pathlib import Path
 import mol_torchrl
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
-from mol_torchrl.reporting.family import FROZEN, family_report
+from mol_torchrl.reporting.family import DESIGNS, FROZEN, family_report
 from mol_torchrl.run.records import upgrade
 from mol_torchrl.trials import run_trial
 
@@ -47,11 +47,22 @@ FAMILY = [
      ("moead", ["nominal"], list(range(5)))],
 ]
 
-DECLARED = {(method, scenario): seeds for method, scenarios, seeds in FAMILY[0] for scenario in scenarios}
+# the rough-terrain comparison of benchmarks/protocol_rough.md (#34): the terrain baselines, NSGA-III
+# and NSGA-II (the ablation) over commands and tiles, seeds 0-4, the first three the pilot
+ROUGH = [[(method, ["rough"], list(range(5))) for method in ("terrain-uniform", "terrain-levels", "nsga3", "nsga2")]]
+
+
+def declared(stage: list) -> dict[tuple[str, str], list[int]]:
+    """A stage of cells as (method, scenario) -> its seeds."""
+    return {(method, scenario): seeds for method, scenarios, seeds in stage for scenario in scenarios}
+
 
 PRESETS = {
     "family": dict(cells=FAMILY, trial_preset="quick", trial_args="--threads 1", workers=2,
-                   out="benchmarks/results/family", section="family", frozen=FROZEN),
+                   out="benchmarks/results/family", section="family", frozen=FROZEN, design="family"),
+    # its frozen commit is named in protocol_rough.md, and here, before its first trial
+    "rough": dict(cells=ROUGH, trial_preset="quick", trial_args="--threads 1", workers=2,
+                  out="benchmarks/results/rough", section="rough", frozen=None, design="rough"),
     # the comparison where policies learn: every method and scenario at the quick preset's 20 000
     # simulations (measured: every method walks there on nominal), limited and back first, two
     # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
@@ -133,7 +144,9 @@ def main(argv=None) -> list[dict]:
     parser.add_argument("--preset", choices=sorted(PRESETS))
     parser.add_argument("--methods", nargs="+", type=method_label,
                         help=f"curricula: {', '.join(METHODS)}, or MOL variants such as nsga2+magnitude")
-    parser.add_argument("--scenarios", nargs="+", choices=SCENARIOS)
+    parser.add_argument("--scenarios", nargs="+", choices=(*SCENARIOS, "rough"),
+                        help="the paper's four; rough: the nominal robot on terrain tiles (with --methods "
+                             "terrain-uniform, terrain-levels, nsga3, ...)")
     parser.add_argument("--seeds", nargs="+", type=int)
     parser.add_argument("--trial-preset", default=None, help="the recipe preset of every trial (e.g. smoke, quick)")
     parser.add_argument("--trial-args", default=None, help="more recipe flags for every trial, quoted")
@@ -203,10 +216,10 @@ def main(argv=None) -> list[dict]:
         (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, title)
     (out / "report.md").write_text(text)
-    if "frozen" in preset:  # the declared family: its cells, provenance and tests (protocol.md), its section's text
-        text = family_report(trials, DECLARED, preset["frozen"])
-        (out / "family.md").write_text(text)
-        print(f"the declared family's report: {out / 'family.md'}")
+    if preset.get("frozen"):  # a declared comparison: its cells, provenance and tests (its protocol): the section
+        text = family_report(trials, declared(preset["cells"][0]), preset["frozen"], design=DESIGNS[preset["design"]])
+        (out / f"{preset['design']}.md").write_text(text)
+        print(f"the declared comparison's report: {out / (preset['design'] + '.md')}")
     figures(trials, out / "figures")
     print(text)
     if preset.get("section") and not args.no_section:

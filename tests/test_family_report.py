@@ -117,3 +117,24 @@ def test_the_budget_is_read_from_the_trials_records():
     assert "stages at generations 0, 50, 100, of which 0, 50 reached" in line
     assert "of which 0 reached" in budget_lines([record(2_000, 20)])[0]
     assert budget_lines(all_trials()) == []  # records without the fields: nothing stated, nothing guessed
+
+
+def test_the_rough_design_reports_its_own_metric_baseline_and_family():
+    from mol_torchrl.reporting.family import ROUGH
+
+    means = {"terrain-uniform": 1.0, "terrain-levels": 0.8, "nsga3": 0.8, "nsga2": 0.9}
+    offsets = (0.01, -0.02, 0.015, 0.0, -0.005)
+    trials = [{"method": m, "scenario": "rough", "seed": s,
+               "metrics": {ROUGH.primary: v + offsets[s], PRIMARY: 1.0,
+                           "provenance": {"commit": FROZEN, "dirty": False, "hostname": "h1", "cpu_model": "X"}}}
+              for m, v in means.items() for s in range(5)]
+    declared = {(m, "rough"): range(5) for m in means}
+    partial = family_report(trials[:-1], declared, FROZEN, resamples=RESAMPLES, design=ROUGH)
+    assert partial.startswith("# The rough-terrain comparison") and "Partial: 19 of 20" in partial
+    assert "Family R" not in partial and "standing still scores 1.36" in partial
+    assert "| terrain-uniform's IQM, same scenarios | P(improvement over terrain-uniform) (95%) |" in partial
+    text = family_report(trials, declared, FROZEN, resamples=RESAMPLES, design=ROUGH)
+    rows = [line for line in text.splitlines() if line.startswith("| nsga3 | terrain-")]
+    # 0.8 against 1.0 (sd 0.014): rejects after Holm; against terrain-levels the same values: t = 0
+    assert len(rows) == 2 and rows[0].endswith("| supported |") and rows[1].endswith("| not shown |"), rows
+    assert "| nsga2 | rough | 5 (5) | 0.900 +- 0.014 |" in text  # the terrain metric, not the flat grid's 1.0

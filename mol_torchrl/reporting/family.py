@@ -1,22 +1,28 @@
-"""The declared comparison's report (``benchmarks/protocol.md``): its cells with their provenance,
-and its two test families, run once, when every declared cell is complete.
+"""The declared comparisons' reports: their cells with their provenance, and their test families,
+run once, when every declared cell is complete. A :class:`Design` is what a protocol declares.
 
-Family A: two-sided Welch tests of the primary metric, {nsga2, moead} x {random, adr+episodes} x
-{limited, back, run}, Holm over the 12; family B: ``nsga2+magnitude+immigrants50`` against
-``random`` in limited and back, Holm over the 2. Each claim's plain answer: *reproduced* (the
-adjusted test rejects at alpha in the paper's direction: the MOL method's distance is lower),
-*contradicted* (it rejects the other way) or *not shown*. Until the family is complete the report
-is descriptive: per cell n, mean +- std and a bootstrap interval of the mean, no p-value.
+``FAMILY`` (``benchmarks/protocol.md``): family A, two-sided Welch tests of the primary metric,
+{nsga2, moead} x {random, adr+episodes} x {limited, back, run}, Holm over the 12; family B,
+``nsga2+magnitude+immigrants50`` against ``random`` in limited and back, Holm over the 2.
+``ROUGH`` (``benchmarks/protocol_rough.md``): NSGA-III against the two terrain baselines on the
+terrain test set, Holm over the 2. Each claim's plain answer: *reproduced* (or *supported*, for a
+hypothesis of this project's: the adjusted test rejects at alpha in the claimed direction, the
+claimed method's distance lower), *contradicted* (it rejects the other way) or *not shown*. Until
+the cells are complete the report is descriptive: per cell n, mean +- std and a bootstrap interval
+of the mean, no p-value.
 
 Examples:
     >>> A[0], B[0], len(A), len(B)
     (('nsga2', 'random', 'limited'), ('nsga2+magnitude+immigrants50', 'random', 'limited'), 12, 2)
+    >>> ROUGH.families["Family R (Holm over 2)"][1]
+    ('nsga3', 'terrain-levels', 'rough')
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -40,6 +46,41 @@ A = [(mol, base, sc) for sc in SCENARIOS for mol in ("nsga2", "moead") for base 
 B = [("nsga2+magnitude+immigrants50", "random", sc) for sc in ("limited", "back")]
 ALPHA = 0.05
 PAPER = dict(simulations=45_000, control_period=0.1, episode_s=40.0)  # the paper's experiment
+Test = tuple[str, str, str]  # (method, baseline, scenario): the method's distance lower is the claim
+
+
+@dataclass(frozen=True)
+class Design:
+    """What a protocol declares for its report: the primary metric and its reference value, the
+    scenarios the aggregates stratify over and the baseline they compare with, the test families
+    (title -> tests), the word for a claim the tests bear out, and the secondary metric
+    (exploratory) with the sentence that says what it measures."""
+
+    title: str
+    primary: str
+    reference: str
+    scenarios: tuple[str, ...]
+    baseline: str
+    families: dict[str, list[Test]]
+    secondary: str
+    secondary_note: str
+    borne_out: str = "reproduced"
+
+
+FAMILY = Design(
+    title="The declared comparison", primary=PRIMARY, reference="standing still scores 1.18",
+    scenarios=SCENARIOS, baseline="random",
+    families={"Family A (Holm over 12)": A, "Family B (Holm over 2)": B}, secondary=SECONDARY,
+    secondary_note="Secondary metric, exploratory (H-population): each method's final population (Random's "
+                   "and ADR's: NSGA-II survival over the commands they told, as the paper does).")
+ROUGH = Design(
+    title="The rough-terrain comparison", primary="terrain_mean_distance_over_draws",
+    reference="standing still scores 1.36: the 27 commands' mean norm", scenarios=("rough",),
+    baseline="terrain-uniform",
+    families={"Family R (Holm over 2)": [("nsga3", "terrain-uniform", "rough"), ("nsga3", "terrain-levels", "rough")]},
+    secondary=PRIMARY, borne_out="supported",
+    secondary_note="Secondary metric, exploratory: the 125-command grid on flat tiles (difficulty 0).")
+DESIGNS = {"family": FAMILY, "rough": ROUGH}
 
 Declared = Mapping[tuple[str, str], Iterable[int]]  # (method, scenario) -> the seeds declared
 
@@ -55,12 +96,13 @@ def missing(trials: list[dict], declared: Declared) -> dict[tuple[str, str], lis
     return {cell: seeds for cell, seeds in out.items() if seeds}
 
 
-def family_tests(cells: Mapping[tuple[str, str], list[dict]], family: list[tuple[str, str, str]]) -> list[dict]:
-    """Each test of ``family``: Welch's t and p, Holm's adjusted p over the family, the difference
-    of means (method - baseline) with its Welch 95% interval, and the plain answer."""
+def family_tests(cells: Mapping[tuple[str, str], list[dict]], family: list[Test], metric: str = PRIMARY,
+                 borne_out: str = "reproduced") -> list[dict]:
+    """Each test of ``family`` on ``metric``: Welch's t and p, Holm's adjusted p over the family, the
+    difference of means (method - baseline) with its Welch 95% interval, and the plain answer."""
     rows = []
     for method, baseline, scenario in family:
-        x, y = _scores(cells.get((method, scenario), [])), _scores(cells.get((baseline, scenario), []))
+        x, y = (_scores(cells.get((m, scenario), []), metric) for m in (method, baseline))
         t, p = welch(x, y) if len(x) and len(y) else (math.nan, math.nan)
         diff, low, high = welch_interval(x, y) if len(x) and len(y) else (math.nan,) * 3
         rows.append(dict(method=method, baseline=baseline, scenario=scenario, n=(len(x), len(y)), t=t, p=p,
@@ -68,16 +110,17 @@ def family_tests(cells: Mapping[tuple[str, str], list[dict]], family: list[tuple
     for row, adjusted in zip(rows, holm([r["p"] for r in rows])):
         row["holm"] = adjusted
         rejects = not math.isnan(adjusted) and adjusted < ALPHA
-        row["answer"] = ("reproduced" if row["diff"] < 0 else "contradicted") if rejects else "not shown"
+        row["answer"] = (borne_out if row["diff"] < 0 else "contradicted") if rejects else "not shown"
     return rows
 
 
-def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, resamples: int) -> list[str]:
+def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, resamples: int,
+               metric: str = PRIMARY) -> list[str]:
     rows = ["| method | scenario | n (of declared) | mean +- std | 95% bootstrap interval of the mean | commits | "
             "hosts: seeds |", "|---|---|---|---|---|---|---|"]
     for (method, scenario), seeds in declared.items():
         runs = cells.get((method, scenario), [])
-        x = _scores(runs)
+        x = _scores(runs, metric)
         spread = f"{x.mean():.3f} +- {x.std(ddof=1):.3f}" if len(x) > 1 else (f"{x[0]:.3f}" if len(x) else "n/a")
         interval = "[{:.3f}, {:.3f}]".format(*bootstrap_interval(x, resamples=resamples)[1:]) if len(x) > 1 else "n/a"
         info = cell_provenance(runs) if runs else {"commits": [], "seeds_by_host": {}}
@@ -88,43 +131,44 @@ def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, 
     return rows
 
 
-def _secondary_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared) -> list[str]:
-    """H-population's metric per cell, descriptive: n, mean +- std (no test: the protocol declares
-    none; each method is scored on its own final population, so easy populations score low)."""
+def _secondary_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, design: Design) -> list[str]:
+    """The design's secondary metric per cell, descriptive: n, mean +- std (no test: the protocol
+    declares none)."""
     rows = []
     for cell in declared:
-        runs = [r for r in cells.get(cell, []) if SECONDARY in r["metrics"]]
-        x = _scores(runs, SECONDARY)
+        runs = [r for r in cells.get(cell, []) if design.secondary in r["metrics"]]
+        x = _scores(runs, design.secondary)
         if len(x):
             spread = f"{x.mean():.3f} +- {x.std(ddof=1):.3f}" if len(x) > 1 else f"{x[0]:.3f}"
             rows.append(f"| {cell[0]} | {cell[1]} | {len(x)} | {spread} |")
     if not rows:
         return []
-    return [f"Secondary metric, exploratory (H-population): `{SECONDARY}`, each method's final population "
-            "(Random's and ADR's: NSGA-II survival over the commands they told, as the paper does).", "",
+    return [f"{design.secondary_note} `{design.secondary}`:", "",
             "| method | scenario | n | mean +- std |", "|---|---|---|---|", *rows, ""]
 
 
-def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int) -> list[str]:
-    """rliable's aggregates of each method over the scenarios it shares with random: the IQM with its
-    stratified bootstrap interval beside random's over the same scenarios (rows over different
-    scenarios do not compare), and the probability of improvement over random with its interval."""
-    baseline = {sc: _scores(cells[("random", sc)]) for sc in SCENARIOS if cells.get(("random", sc))}
+def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int, design: Design = FAMILY
+                    ) -> list[str]:
+    """rliable's aggregates of each method over the design's scenarios it shares with the baseline:
+    the IQM with its stratified bootstrap interval beside the baseline's over the same scenarios
+    (rows over different scenarios do not compare), and the probability of improvement over the
+    baseline with its interval."""
+    name, metric = design.baseline, design.primary
+    baseline = {sc: _scores(cells[(name, sc)], metric) for sc in design.scenarios if cells.get((name, sc))}
     rows = []
     for method in dict.fromkeys(m for m, _ in cells):
-        scores = {sc: _scores(cells[(method, sc)]) for sc in baseline if cells.get((method, sc))}
-        if not scores or method == "random":
+        scores = {sc: _scores(cells[(method, sc)], metric) for sc in baseline if cells.get((method, sc))}
+        if not scores or method == name:
             continue
-        random = {sc: baseline[sc] for sc in scores}
-        iqms = ["{:.3f} [{:.3f}, {:.3f}]".format(*stratified_iqm(s, resamples=resamples)) for s in (scores, random)]
-        poi = probability_of_improvement_interval(scores, random, resamples=resamples)
-        poi = "{:.2f} [{:.2f}, {:.2f}]".format(*poi)
+        same = {sc: baseline[sc] for sc in scores}
+        iqms = ["{:.3f} [{:.3f}, {:.3f}]".format(*stratified_iqm(s, resamples=resamples)) for s in (scores, same)]
+        poi = "{:.2f} [{:.2f}, {:.2f}]".format(*probability_of_improvement_interval(scores, same, resamples=resamples))
         rows.append(f"| {method} | {', '.join(scores)} | {iqms[0]} | {iqms[1]} | {poi} |")
     if not rows:
         return []
     return ["Aggregates (rliable's estimators, stratified over the scenarios named; lower IQM is better):", "",
-            "| method | scenarios | IQM (95% stratified bootstrap) | random's IQM, same scenarios | "
-            "P(improvement over random) (95%) |", "|---|---|---|---|---|", *rows, ""]
+            f"| method | scenarios | IQM (95% stratified bootstrap) | {name}'s IQM, same scenarios | "
+            f"P(improvement over {name}) (95%) |", "|---|---|---|---|---|", *rows, ""]
 
 
 def budget_lines(trials: list[dict]) -> list[str]:
@@ -162,11 +206,13 @@ def _test_rows(rows: list[dict]) -> list[str]:
 
 
 def family_report(trials: list[dict], declared: Declared, frozen: str,
-                  equivalent: Mapping[str, str] | None = None, resamples: int = RESAMPLES) -> str:
-    """The markdown report of the declared family: ``declared`` its cells and seeds, ``frozen`` the
-    commit the protocol names; trials of other commits are pooled only where ``equivalent`` maps
-    them to it (checked by ``benchmarks/bit_identity.py``), else refused (``ValueError``);
-    ``resamples`` of each bootstrap interval (the protocol's 10 000 by default)."""
+                  equivalent: Mapping[str, str] | None = None, resamples: int = RESAMPLES,
+                  design: Design = FAMILY) -> str:
+    """The markdown report of a declared comparison: ``declared`` its cells and seeds, ``frozen``
+    the commit its protocol names, ``design`` what the protocol declares (the family's by
+    default); trials of other commits are pooled only where ``equivalent`` maps them to it
+    (checked by ``benchmarks/bit_identity.py``), else refused (``ValueError``); ``resamples`` of
+    each bootstrap interval (the protocol's 10 000 by default)."""
     trials = [t for t in trials if (t["method"], t["scenario"]) in declared]
     cells = group(trials)
     check_poolable(cells, equivalent)
@@ -175,14 +221,14 @@ def family_report(trials: list[dict], declared: Declared, frozen: str,
         raise ValueError(f"trials of commits {others} beside the frozen {frozen[:7]}: not declared equivalent.")
     gaps = missing(trials, declared)
     total = sum(len(list(seeds)) for seeds in declared.values())
-    lines = [f"# The declared comparison (frozen commit {frozen[:7]})", ""]
+    lines = [f"# {design.title} (frozen commit {frozen[:7]})", ""]
     if gaps:
         lines += [f"**Partial: {total - sum(map(len, gaps.values()))} of {total} declared trials finished. "
                   "Descriptive only: the declared tests run once, when every cell is complete.**", ""]
-    lines += [f"Primary metric: `{PRIMARY}` (lower is better; standing still scores 1.18).", "",
-              *_cell_rows(cells, declared, resamples), ""]
-    lines += [*_aggregate_rows(cells, resamples), *_secondary_rows(cells, declared), *budget_lines(trials)]
-    if not gaps:
-        lines += ["## Family A (Holm over 12)", "", *_test_rows(family_tests(cells, A)), "",
-                  "## Family B (Holm over 2)", "", *_test_rows(family_tests(cells, B)), ""]
+    lines += [f"Primary metric: `{design.primary}` (lower is better; {design.reference}).", "",
+              *_cell_rows(cells, declared, resamples, design.primary), ""]
+    lines += [*_aggregate_rows(cells, resamples, design), *_secondary_rows(cells, declared, design),
+              *budget_lines(trials)]
+    for title, family in design.families.items() if not gaps else ():
+        lines += [f"## {title}", "", *_test_rows(family_tests(cells, family, design.primary, design.borne_out)), ""]
     return "\n".join(lines)
