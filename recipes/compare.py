@@ -62,7 +62,8 @@ PRESETS = {
                    out="benchmarks/results/family", section="family", frozen=FROZEN, design="family"),
     # its frozen commit is named in protocol_rough.md, and here, before its first trial
     "rough": dict(cells=ROUGH, trial_preset="quick", trial_args="--threads 1", workers=2,
-                  out="benchmarks/results/rough", section="rough", frozen=None, design="rough"),
+                  out="benchmarks/results/rough", section="rough", frozen=None, design="rough",
+                  declared=["terrain-uniform", "terrain-levels", "nsga3"]),  # nsga2: the ablation, exploratory
     # the comparison where policies learn: every method and scenario at the quick preset's 20 000
     # simulations (measured: every method walks there on nominal), limited and back first, two
     # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
@@ -217,7 +218,12 @@ def main(argv=None) -> list[dict]:
     text = report(trials, title)
     (out / "report.md").write_text(text)
     if preset.get("frozen"):  # a declared comparison: its cells, provenance and tests (its protocol): the section
-        text = family_report(trials, declared(preset["cells"][0]), preset["frozen"], design=DESIGNS[preset["design"]])
+        cells = {cell: seeds for cell, seeds in declared(preset["cells"][0]).items()
+                 if cell[0] in preset.get("declared", [cell[0]])}
+        # trials that failed three times, listed by hand with why (the protocol's "reported as missing")
+        failed = json.loads((out / "missing.json").read_text()) if (out / "missing.json").is_file() else []
+        text = family_report(trials, cells, preset["frozen"], design=DESIGNS[preset["design"]],
+                             failed=[(m, sc, seed) for m, sc, seed, *_ in failed])
         (out / f"{preset['design']}.md").write_text(text)
         print(f"the declared comparison's report: {out / (preset['design'] + '.md')}")
     figures(trials, out / "figures")

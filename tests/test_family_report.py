@@ -138,3 +138,37 @@ def test_the_rough_design_reports_its_own_metric_baseline_and_family():
     # 0.8 against 1.0 (sd 0.014): rejects after Holm; against terrain-levels the same values: t = 0
     assert len(rows) == 2 and rows[0].endswith("| supported |") and rows[1].endswith("| not shown |"), rows
     assert "| nsga2 | rough | 5 (5) | 0.900 +- 0.014 |" in text  # the terrain metric, not the flat grid's 1.0
+
+
+def test_trials_declared_failed_are_not_waited_for_and_are_named():
+    trials = [t for t in all_trials() if not (t["method"] == "moead" and t["seed"] == 2)]
+    failed = [("moead", sc, 2) for sc in ("limited", "back", "run")]
+    trials[0]["metrics"]["unstable_resets"], trials[1]["metrics"]["unstable_resets"] = 3, 0
+    text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
+    assert "Partial" not in text and "## Family A (Holm over 12)" in text  # the tests run, on n = 2 for moead
+    assert "Missing (failed three times, never replaced by another seed): moead back seed 2, moead limited seed 2, " \
+           "moead run seed 2." in text
+    assert "| moead | random | run | 2 vs 3 |" in text
+    assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one);" \
+        in text  # the two trials that recorded the count
+    partial = family_report(trials[1:], DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
+    assert "Partial: 38 of 42 declared trials finished." in partial  # 42 - 1 waited for - 3 failed
+
+
+def test_the_rough_report_breaks_the_terrain_set_down_by_tile():
+    from mol_torchrl.reporting.family import ROUGH
+
+    def tiles(shift):  # rough ground easy, steps hard; every level 0.1 harder than the one below
+        return [{"type": kind, "difficulty": level, "mean_distance": base + 0.3 * level + shift}
+                for kind, base in (("rough", 0.5), ("steps", 0.9)) for level in (1 / 3, 2 / 3, 1.0)]
+
+    trials = [{"method": "nsga3", "scenario": "rough", "seed": s,
+               "metrics": {ROUGH.primary: 0.8, "terrain_tiles": tiles(0.02 * s),
+                           "provenance": {"commit": FROZEN, "dirty": False, "hostname": "h", "cpu_model": "X"}}}
+              for s in range(2)]
+    text = family_report(trials, {("nsga3", "rough"): range(2)}, FROZEN, resamples=RESAMPLES, design=ROUGH)
+    assert "| method | scenario | n | rough | steps | level 0.33 | level 0.67 | level 1.00 |" in text
+    # rough over its levels: 0.5 + 0.3 * 2/3 = 0.7 (seed 0), 0.72 (seed 1): 0.710 +- 0.014; level 1/3
+    # over the types: (0.6 + 1.0) / 2 = 0.8 and 0.82
+    assert "| nsga3 | rough | 2 | 0.710 +- 0.014 | 1.110 +- 0.014 | 0.810 +- 0.014 |" in text
+    assert "By tile" not in family_report(all_trials(), DECLARED, FROZEN, resamples=RESAMPLES)  # the family: flat

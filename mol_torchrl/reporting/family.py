@@ -65,6 +65,7 @@ class Design:
     secondary: str
     secondary_note: str
     borne_out: str = "reproduced"
+    by_tile: bool = False  # a table of the primary metric by terrain type and difficulty level
 
 
 FAMILY = Design(
@@ -78,7 +79,7 @@ ROUGH = Design(
     reference="standing still scores 1.36: the 27 commands' mean norm", scenarios=("rough",),
     baseline="terrain-uniform",
     families={"Family R (Holm over 2)": [("nsga3", "terrain-uniform", "rough"), ("nsga3", "terrain-levels", "rough")]},
-    secondary=PRIMARY, borne_out="supported",
+    secondary=PRIMARY, borne_out="supported", by_tile=True,
     secondary_note="Secondary metric, exploratory: the 125-command grid on flat tiles (difficulty 0).")
 DESIGNS = {"family": FAMILY, "rough": ROUGH}
 
@@ -89,9 +90,12 @@ def _scores(runs: list[dict], metric: str = PRIMARY) -> np.ndarray:
     return np.array([r["metrics"][metric] for r in runs], dtype=float)
 
 
-def missing(trials: list[dict], declared: Declared) -> dict[tuple[str, str], list[int]]:
-    """The declared seeds of each cell with no finished trial (cells with none missing left out)."""
-    done = {(t["method"], t["scenario"], t["seed"]) for t in trials}
+def missing(trials: list[dict], declared: Declared, failed: Iterable[tuple[str, str, int]] = ()
+            ) -> dict[tuple[str, str], list[int]]:
+    """The declared seeds of each cell with no finished trial (cells with none missing left out);
+    ``failed`` trials (declared missing after three failures, as the protocols allow) are not
+    waited for."""
+    done = {(t["method"], t["scenario"], t["seed"]) for t in trials} | {tuple(f) for f in failed}
     out = {cell: [s for s in seeds if (*cell, s) not in done] for cell, seeds in declared.items()}
     return {cell: seeds for cell, seeds in out.items() if seeds}
 
@@ -195,6 +199,42 @@ def budget_lines(trials: list[dict]) -> list[str]:
             f"{stages or '?'}. A stage never reached is a part of the paper's method these trials do not test.", ""]
 
 
+def _tile_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared) -> list[str]:
+    """The terrain test set by tile: per method, each terrain type's mean distance (over its levels)
+    and each level's (over the types), mean +- std over the trials (exploratory)."""
+    tiles = {cell: [r["metrics"]["terrain_tiles"] for r in cells.get(cell, []) if r["metrics"].get("terrain_tiles")]
+             for cell in declared}
+    first = next((t[0] for t in tiles.values() if t), None)
+    if first is None:
+        return []
+    types, levels = list(dict.fromkeys(t["type"] for t in first)), sorted({t["difficulty"] for t in first})
+
+    def by(runs, key, value) -> str:
+        x = np.array([np.mean([t["mean_distance"] for t in run if t[key] == value]) for run in runs])
+        return f"{x.mean():.3f} +- {x.std(ddof=1):.3f}" if len(x) > 1 else f"{x[0]:.3f}"
+
+    rows = [f"| {m} | {sc} | {len(runs)} | " + " | ".join([*(by(runs, "type", k) for k in types),
+                                                           *(by(runs, "difficulty", d) for d in levels)]) + " |"
+            for (m, sc), runs in tiles.items() if runs]
+    return ["By tile, exploratory (`terrain_tiles`: the primary metric over each type's levels, then over each "
+            "level's types):",
+            "", "| method | scenario | n | " + " | ".join([*types, *(f"level {d:.2f}" for d in levels)]) + " |",
+            "|---" * (3 + len(types) + len(levels)) + "|", *rows, ""]
+
+
+def unstable_lines(trials: list[dict]) -> list[str]:
+    """The training envs' unstable resets (each reset and counted, never a crash): how many, in how
+    many trials. The evaluations' are not recorded (an unstable evaluation episode ends there, its
+    remaining steps at zero velocity, as a fall's)."""
+    counts = [t["metrics"]["unstable_resets"] for t in trials if "unstable_resets" in t["metrics"]]
+    if not counts:
+        return []
+    hit = [c for c in counts if c]
+    return [f"Unstable simulations in training (each env reset and counted): {sum(counts)} in {len(hit)} of "
+            f"{len(counts)} trials" + (f" (at most {max(hit)} in one)" if hit else "") +
+            "; the evaluations' are not counted (such an episode ends, its remaining steps at zero velocity).", ""]
+
+
 def _test_rows(rows: list[dict]) -> list[str]:
     out = ["| method | baseline | scenario | n | difference (95% CI) | t | p | Holm p | answer |",
            "|---|---|---|---|---|---|---|---|---|"]
@@ -207,28 +247,33 @@ def _test_rows(rows: list[dict]) -> list[str]:
 
 def family_report(trials: list[dict], declared: Declared, frozen: str,
                   equivalent: Mapping[str, str] | None = None, resamples: int = RESAMPLES,
-                  design: Design = FAMILY) -> str:
+                  design: Design = FAMILY, failed: Iterable[tuple[str, str, int]] = ()) -> str:
     """The markdown report of a declared comparison: ``declared`` its cells and seeds, ``frozen``
     the commit its protocol names, ``design`` what the protocol declares (the family's by
-    default); trials of other commits are pooled only where ``equivalent`` maps them to it
-    (checked by ``benchmarks/bit_identity.py``), else refused (``ValueError``); ``resamples`` of
-    each bootstrap interval (the protocol's 10 000 by default)."""
+    default), ``failed`` the declared trials reported missing after three failures (the tests
+    then run without them, saying so); trials of other commits are pooled only where
+    ``equivalent`` maps them to it (checked by ``benchmarks/bit_identity.py``), else refused
+    (``ValueError``); ``resamples`` of each bootstrap interval (the protocol's 10 000 by default)."""
     trials = [t for t in trials if (t["method"], t["scenario"]) in declared]
+    failed = sorted(tuple(f) for f in failed)
     cells = group(trials)
     check_poolable(cells, equivalent)
     others = sorted({c for runs in cells.values() for c in cell_provenance(runs)["commits"]} - {frozen})
     if any((equivalent or {}).get(c) != frozen for c in others):
         raise ValueError(f"trials of commits {others} beside the frozen {frozen[:7]}: not declared equivalent.")
-    gaps = missing(trials, declared)
+    gaps = missing(trials, declared, failed)
     total = sum(len(list(seeds)) for seeds in declared.values())
     lines = [f"# {design.title} (frozen commit {frozen[:7]})", ""]
     if gaps:
-        lines += [f"**Partial: {total - sum(map(len, gaps.values()))} of {total} declared trials finished. "
-                  "Descriptive only: the declared tests run once, when every cell is complete.**", ""]
+        lines += [f"**Partial: {total - sum(map(len, gaps.values())) - len(failed)} of {total} declared trials "
+                  "finished. Descriptive only: the declared tests run once, when every cell is complete.**", ""]
+    if failed:
+        lines += ["Missing (failed three times, never replaced by another seed): "
+                  + ", ".join(f"{m} {sc} seed {seed}" for m, sc, seed in failed) + ".", ""]
     lines += [f"Primary metric: `{design.primary}` (lower is better; {design.reference}).", "",
-              *_cell_rows(cells, declared, resamples, design.primary), ""]
-    lines += [*_aggregate_rows(cells, resamples, design), *_secondary_rows(cells, declared, design),
-              *budget_lines(trials)]
+              *_cell_rows(cells, declared, resamples, design.primary), "", *unstable_lines(trials)]
+    lines += [*_aggregate_rows(cells, resamples, design), *(_tile_rows(cells, declared) if design.by_tile else []),
+              *_secondary_rows(cells, declared, design), *budget_lines(trials)]
     for title, family in design.families.items() if not gaps else ():
         lines += [f"## {title}", "", *_test_rows(family_tests(cells, family, design.primary, design.borne_out)), ""]
     return "\n".join(lines)
