@@ -144,13 +144,16 @@ def test_trials_declared_failed_are_not_waited_for_and_are_named():
     trials = [t for t in all_trials() if not (t["method"] == "moead" and t["seed"] == 2)]
     failed = [("moead", sc, 2) for sc in ("limited", "back", "run")]
     trials[0]["metrics"]["unstable_resets"], trials[1]["metrics"]["unstable_resets"] = 3, 0
+    trials[1]["metrics"]["evaluation_unstable_resets"] = {"draws": [1, 0], "curve": 2}
     text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
     assert "Partial" not in text and "## Family A (Holm over 12)" in text  # the tests run, on n = 2 for moead
     assert "Missing (failed three times, never replaced by another seed): moead back seed 2, moead limited seed 2, " \
            "moead run seed 2." in text
     assert "| moead | random | run | 2 vs 3 |" in text
-    assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one);" \
-        in text  # the two trials that recorded the count
+    # the two trials that recorded the training count, the one that recorded the evaluations' of 39
+    assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one); " \
+           "in the final evaluations 1 in 1 of 1 trials, in the training curve's 2; the evaluations' not counted " \
+           "in 38 trials' records (older code)." in text
     partial = family_report(trials[1:], DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
     assert "Partial: 38 of 42 declared trials finished." in partial  # 42 - 1 waited for - 3 failed
 

@@ -130,3 +130,25 @@ def test_a_partial_reset_redraws_only_the_reset_envs_and_leaves_the_others_alone
     with pytest.raises(ValueError, match="the base weighs"):
         QuadrupedEnv(1, config=QuadrupedConfig(robustness=Robustness(added_mass=(-50.0, 0.0))))
 
+
+
+def test_unstable_evaluation_episodes_are_counted_per_draw(tmp_path, monkeypatch):
+    """An evaluation env that goes unstable is reset and counted, like the training env's: a final
+    draw's env with one simulation far past its stable timestep records its instabilities in
+    metrics.json, and the training envs' count stays theirs."""
+    from mol_torchrl.run import measure
+
+    made = []
+
+    def unstable_first_env(*args, **kwargs):
+        env = real(*args, **kwargs)
+        env.base_env.sim.batch.expand("opt.timestep")[0] = 0.2  # blows up again and again
+        made.append(env)
+        return env
+
+    real = measure.make_env
+    monkeypatch.setattr(measure, "make_env", unstable_first_env)
+    metrics = ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path), "--episode-steps", "10", "--no-figures"])
+    counts = metrics["evaluation_unstable_resets"]
+    assert len(made) == len(counts["draws"]) == 1 and counts["draws"][0] == made[0].base_env.unstable_total > 0
+    assert counts["curve"] == 0 and metrics["unstable_resets"] == 0  # the training curve's and training's envs

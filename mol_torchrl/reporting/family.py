@@ -223,16 +223,24 @@ def _tile_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared) 
 
 
 def unstable_lines(trials: list[dict]) -> list[str]:
-    """The training envs' unstable resets (each reset and counted, never a crash): how many, in how
-    many trials. The evaluations' are not recorded (an unstable evaluation episode ends there, its
+    """The unstable simulations (each env reset and counted, never a crash): the training envs', and
+    the evaluation envs' where the records have them (an unstable evaluation episode ends there, its
     remaining steps at zero velocity, as a fall's)."""
     counts = [t["metrics"]["unstable_resets"] for t in trials if "unstable_resets" in t["metrics"]]
     if not counts:
         return []
     hit = [c for c in counts if c]
-    return [f"Unstable simulations in training (each env reset and counted): {sum(counts)} in {len(hit)} of "
-            f"{len(counts)} trials" + (f" (at most {max(hit)} in one)" if hit else "") +
-            "; the evaluations' are not counted (such an episode ends, its remaining steps at zero velocity).", ""]
+    line = (f"Unstable simulations in training (each env reset and counted): {sum(counts)} in {len(hit)} of "
+            f"{len(counts)} trials" + (f" (at most {max(hit)} in one)" if hit else ""))
+    evaluation = [t["metrics"]["evaluation_unstable_resets"] for t in trials
+                  if "evaluation_unstable_resets" in t["metrics"]]
+    if evaluation:
+        final = [sum(e["draws"]) for e in evaluation]
+        line += (f"; in the final evaluations {sum(final)} in {sum(map(bool, final))} of {len(final)} trials, in the "
+                 f"training curve's {sum(e['curve'] for e in evaluation)}")
+    if len(evaluation) < len(trials):
+        line += f"; the evaluations' not counted in {len(trials) - len(evaluation)} trials' records (older code)"
+    return [line + ".", ""]
 
 
 def _test_rows(rows: list[dict]) -> list[str]:

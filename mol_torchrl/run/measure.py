@@ -90,7 +90,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
     terrain = cfg.env.terrain(cfg.seed)
     tasks = None if terrain is None else terrain_tasks(len(terrain.types), space)
     commands = command_grid(space)
-    draws, eval_physics, terrain_draws = [], [], []
+    draws, eval_physics, eval_unstable, terrain_draws = [], [], [], []
     for draw in range(cfg.io.eval_draws):
         eval_env = make_env(cfg, eval_env_size(cfg, space), seed=eval_draw_seed(cfg.seed, draw))
         grid_k = evaluate(run.policy, eval_env, commands, terrain=flat_tiles(terrain, len(commands)))
@@ -100,6 +100,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         if tasks is not None:
             terrain_draws.append(evaluate(run.policy, eval_env, tasks["command"], terrain=tasks["terrain"]))
         eval_physics.append(eval_env.base_env.physics_seconds)
+        eval_unstable.append(eval_env.base_env.unstable_total)  # a fresh env's: this draw's episodes only
     grid, pop_eval = draws[0]
     history = run.progress.history
     grid_draws = [float(g["distance"].mean()) for g, _ in draws]
@@ -132,6 +133,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         physics_s={"training": run.env.base_env.physics_seconds,
                    "evaluation": run.eval_env.base_env.physics_seconds + sum(eval_physics)},
         unstable_resets=run.env.base_env.unstable_total,
+        evaluation_unstable_resets={"draws": eval_unstable, "curve": run.eval_env.base_env.unstable_total},
         peak_rss_mb=peak_rss_mb(),
         provenance=provenance(),
         provenance_start=records.get("provenance"),

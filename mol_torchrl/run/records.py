@@ -5,7 +5,9 @@ final metrics (metrics.json), each a typed record; and the loop's timer.
 the draws (``*_draws``, ``*_over_draws``, ``eval_draw_seeds``), ``physics_s`` and the provenance.
 Schema 2's terrain fields (``TERRAIN_FIELDS``) are optional: a run on a terrain scenario writes
 them, any other leaves them out (absent, not null), so a flat run's record is what it was, every
-record written before them reads as it did, and :func:`upgrade` passes them through.
+record written before them reads as it did, and :func:`upgrade` passes them through. So is
+``evaluation_unstable_resets`` (the evaluation envs' unstable simulations), absent from records
+written before 2026-12-21.
 """
 
 from __future__ import annotations
@@ -83,7 +85,7 @@ class FinalMetrics:
     # seconds inside MuJoCo's step (this process's; the training env and the evaluation envs'):
     # what of the wall time is physics
     physics_s: dict[str, float]
-    unstable_resets: int
+    unstable_resets: int  # the training env's (this process's: a resumed run's since its resume)
     peak_rss_mb: float  # this process's (a resumed run: since its resume)
     provenance: dict  # the process that finished the run
     provenance_start: dict | None  # the one that started it (config.json)
@@ -96,11 +98,15 @@ class FinalMetrics:
     terrain_mean_distance_draws: list[float] | None = None
     terrain_falls_draws: list[int] | None = None
     terrain_tiles: list[dict] | None = None
+    # the evaluation envs' unstable simulations (an episode that goes unstable ends there, its remaining
+    # steps at zero velocity, as a fall's): each final draw's (grid, population and terrain set) and the
+    # training curve's (this process's); absent from records written before 2026-12-21
+    evaluation_unstable_resets: dict | None = None
 
     def as_dict(self) -> dict:
         """metrics.json's content, ``schema_version`` first; the terrain fields only when measured."""
         values = dataclasses.asdict(self)
-        for name in TERRAIN_FIELDS:
+        for name in (*TERRAIN_FIELDS, "evaluation_unstable_resets"):
             if values[name] is None:
                 del values[name]
         return {"schema_version": values.pop("schema_version"), **values}
