@@ -9,7 +9,9 @@
 # exploratory adr+episodes runs on seed 50 (do its bounds move?), then the family's declared
 # cells, seed index by seed index across them; then the budget sensitivity (its run half first),
 # before the exploratory nominal cells, which the protocol cuts first when compute runs short.
-# Two trials at a time, one MuJoCo thread each.
+# Two trials at a time, one MuJoCo thread each. To change this file while it runs, write the new
+# version elsewhere and mv it over (bash reads the running script from the file it opened, by
+# offset: an edit in place can make it go on mid-line), then restart the queue to take it up.
 set -euo pipefail
 frozen=$(cd "$1" && pwd)
 main=$(cd "$2" && pwd)
