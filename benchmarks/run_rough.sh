@@ -14,7 +14,11 @@ main=$(cd "$2" && pwd)
 python=${PYTHON:-$main/.venv/bin/python}
 named=$(sed -n 's/^- Frozen commit: `\([0-9a-f]\{40\}\)`.*/\1/p' "$main/benchmarks/protocol_rough.md")
 if [ -z "$named" ]; then
-  echo "benchmarks/protocol_rough.md names no frozen commit yet: name it there, and in compare.py's rough preset" >&2
+  echo "benchmarks/protocol_rough.md names no frozen commit yet: name it there (compare.py reads it too)" >&2
+  exit 1
+fi
+if [ "$(printf '%s\n' "$named" | wc -l)" -ne 1 ]; then
+  echo "benchmarks/protocol_rough.md names more than one frozen commit: $(echo $named)" >&2
   exit 1
 fi
 cd "$frozen"

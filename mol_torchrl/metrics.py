@@ -97,8 +97,9 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
     divided by the episode length, so falling never looks like tracking.
 
     Returns a TensorDict [n] with ``command``, ``velocity`` (the achieved mean), ``distance``,
-    ``positive`` (mean positive reward per step), ``fell``, and ``mean_distance`` is the mean of
-    ``distance`` (eq. 3).
+    ``positive`` (mean positive reward per step), ``fell``, ``unstable`` (the episode ended by an
+    unstable simulation, reset: its remaining steps count zero velocity, as a fall's), and
+    ``mean_distance`` is the mean of ``distance`` (eq. 3).
     """
     task = velocity_command_of(env)
     commands = task.space.validate(torch.as_tensor(commands, dtype=torch.float32))
@@ -133,6 +134,7 @@ def evaluate(policy, env: TransformedEnv, commands: torch.Tensor, max_steps: int
                 velocity=((nxt["velocity"] * alive).sum(1) / steps)[:k].cpu(),
                 positive=((positive * alive).sum(1) / steps)[:k].cpu(),
                 fell=(nxt["terminated"] & alive).any(1)[:k].cpu(),
+                unstable=(nxt.get("unstable", torch.zeros_like(nxt["terminated"])) & alive).any(1)[:k].cpu(),
                 **({} if tiles is None else {"terrain": rollout["terrain"][:, 0][:k].cpu()}),
                 batch_size=[k],
             )

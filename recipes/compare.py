@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import shlex
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -57,13 +58,38 @@ def declared(stage: list) -> dict[tuple[str, str], list[int]]:
     return {(method, scenario): seeds for method, scenarios, seeds in stage for scenario in scenarios}
 
 
+def named_frozen(protocol: str) -> str | None:
+    """The frozen commit a protocol names in its ``- Frozen commit: `SHA` ...`` line (None before
+    it is named; two such lines are refused): the one place it is written."""
+    path = ROOT / protocol
+    found = re.findall(r"^- Frozen commit: `([0-9a-f]{40})`", path.read_text(), flags=re.M) if path.is_file() else []
+    if len(found) > 1:
+        raise ValueError(f"{protocol} names {len(found)} frozen commits {found}: expected one.")
+    return found[0] if found else None
+
+
+def failed_trials(path: Path, cells: dict) -> list[tuple[str, str, int]]:
+    """The declared trials ``path`` (a results directory's missing.json) lists as failed three
+    times: ``[[method, scenario, seed, why], ...]``; an entry of another shape, or not declared, is
+    refused naming it."""
+    if not path.is_file():
+        return []
+    failed = []
+    for entry in json.loads(path.read_text()):
+        ok = isinstance(entry, list) and len(entry) == 4 and isinstance(entry[2], int) and isinstance(entry[3], str)
+        if not ok or (entry[0], entry[1]) not in cells or entry[2] not in cells[(entry[0], entry[1])]:
+            raise ValueError(f"{path}: entry {entry!r}: expected [method, scenario, seed, why] of a declared trial.")
+        failed.append((entry[0], entry[1], entry[2]))
+    return failed
+
+
 PRESETS = {
     "family": dict(cells=FAMILY, trial_preset="quick", trial_args="--threads 1", workers=2,
                    out="benchmarks/results/family", section="family", frozen=FROZEN, design="family"),
-    # its frozen commit is named in protocol_rough.md, and here, before its first trial
+    # its frozen commit: the one protocol_rough.md names before its first trial (None until then)
     "rough": dict(cells=ROUGH, trial_preset="quick", trial_args="--threads 1", workers=2,
-                  out="benchmarks/results/rough", section="rough", frozen=None, design="rough",
-                  declared=["terrain-uniform", "terrain-levels", "nsga3"]),  # nsga2: the ablation, exploratory
+                  out="benchmarks/results/rough", section="rough", frozen=named_frozen("benchmarks/protocol_rough.md"),
+                  design="rough", declared_methods=["terrain-uniform", "terrain-levels", "nsga3"]),  # nsga2: ablation
     # the comparison where policies learn: every method and scenario at the quick preset's 20 000
     # simulations (measured: every method walks there on nominal), limited and back first, two
     # trials at a time with one MuJoCo thread each (on 2 cores: more throughput than one trial on both)
@@ -217,13 +243,16 @@ def main(argv=None) -> list[dict]:
         (out / "trials.json").write_text(json.dumps(trials, indent=1))
     text = report(trials, title)
     (out / "report.md").write_text(text)
+    if "design" in preset and not preset.get("frozen"):
+        print(f"--preset {args.preset}: its protocol names no frozen commit yet: no declared report.", flush=True)
     if preset.get("frozen"):  # a declared comparison: its cells, provenance and tests (its protocol): the section
-        cells = {cell: seeds for cell, seeds in declared(preset["cells"][0]).items()
-                 if cell[0] in preset.get("declared", [cell[0]])}
-        # trials that failed three times, listed by hand with why (the protocol's "reported as missing")
-        failed = json.loads((out / "missing.json").read_text()) if (out / "missing.json").is_file() else []
+        methods = preset.get("declared_methods")  # None: every method of the first stage is declared
+        first = declared(preset["cells"][0])
+        cells = {cell: seeds for cell, seeds in first.items() if methods is None or cell[0] in methods}
+        # trials that failed three times, listed by hand with why (the protocols' "reported as missing")
         text = family_report(trials, cells, preset["frozen"], design=DESIGNS[preset["design"]],
-                             failed=[(m, sc, seed) for m, sc, seed, *_ in failed])
+                             failed=failed_trials(out / "missing.json", cells),
+                             exploratory={cell: seeds for cell, seeds in first.items() if cell not in cells})
         (out / f"{preset['design']}.md").write_text(text)
         print(f"the declared comparison's report: {out / (preset['design'] + '.md')}")
     figures(trials, out / "figures")

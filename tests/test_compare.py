@@ -301,3 +301,24 @@ def test_the_screening_correlates_the_grid_with_the_diagnostics():
     assert "all 4 (method, seed) trials" in text
     assert "grid coverage: Spearman rho -1.00" in text and "median: Spearman rho +0.00" in text
     assert "trained \\|c_xy\\| median" in text  # escaped for the markdown table it sits beside
+
+
+def test_the_frozen_commit_is_read_from_its_protocol_and_failed_trials_are_checked(tmp_path, monkeypatch):
+    monkeypatch.setattr(compare, "ROOT", tmp_path)
+    (tmp_path / "p.md").write_text("Named here, as ``- Frozen commit: `SHA` ``.\n")
+    assert compare.named_frozen("p.md") is None and compare.named_frozen("absent.md") is None
+    (tmp_path / "p.md").write_text(f"# P\n- Frozen commit: `{'a' * 40}` (named 2026-12-21)\n")
+    assert compare.named_frozen("p.md") == "a" * 40
+    (tmp_path / "p.md").write_text(f"- Frozen commit: `{'a' * 40}`\n- Frozen commit: `{'b' * 40}`\n")
+    with pytest.raises(ValueError, match="names 2 frozen commits"):
+        compare.named_frozen("p.md")
+    cells = {("nsga3", "rough"): [0, 1, 2, 3, 4]}
+    missing = tmp_path / "missing.json"
+    assert compare.failed_trials(missing, cells) == []
+    missing.write_text(json.dumps([["nsga3", "rough", 2, "NaN actions at rollout 120, three times"]]))
+    assert compare.failed_trials(missing, cells) == [("nsga3", "rough", 2)]
+    for entry in ({"method": "nsga3", "scenario": "rough", "seed": 2}, ["nsga3", "rough", "2", "why"],
+                  ["nsga2", "rough", 2, "the ablation: not declared"], ["nsga3", "rough", 9, "no such seed"]):
+        missing.write_text(json.dumps([entry]))
+        with pytest.raises(ValueError, match="expected \\[method, scenario, seed, why\\] of a declared trial"):
+            compare.failed_trials(missing, cells)

@@ -143,19 +143,31 @@ def test_the_rough_design_reports_its_own_metric_baseline_and_family():
 def test_trials_declared_failed_are_not_waited_for_and_are_named():
     trials = [t for t in all_trials() if not (t["method"] == "moead" and t["seed"] == 2)]
     failed = [("moead", sc, 2) for sc in ("limited", "back", "run")]
-    trials[0]["metrics"]["unstable_resets"], trials[1]["metrics"]["unstable_resets"] = 3, 0
-    trials[1]["metrics"]["evaluation_unstable_resets"] = {"draws": [1, 0], "curve": 2}
     text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
     assert "Partial" not in text and "## Family A (Holm over 12)" in text  # the tests run, on n = 2 for moead
     assert "Missing (failed three times, never replaced by another seed): moead back seed 2, moead limited seed 2, " \
            "moead run seed 2." in text
     assert "| moead | random | run | 2 vs 3 |" in text
-    # the two trials that recorded the training count, the one that recorded the evaluations' of 39
-    assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one); " \
-           "in the final evaluations 1 in 1 of 1 trials, in the training curve's 2; the evaluations' not counted " \
-           "in 38 trials' records (older code)." in text
-    partial = family_report(trials[1:], DECLARED, FROZEN, resamples=RESAMPLES, failed=failed)
+    # an entry twice, one not declared, one that finished after all: counted once, ignored, ignored
+    noisy = [*failed, failed[0], ("nsga2", "nominal", 7), ("random", "limited", 1)]
+    partial = family_report(trials[1:], DECLARED, FROZEN, resamples=RESAMPLES, failed=noisy)
     assert "Partial: 38 of 42 declared trials finished." in partial  # 42 - 1 waited for - 3 failed
+    assert "Missing (failed three times, never replaced by another seed): moead back seed 2, moead limited seed 2, " \
+           "moead run seed 2." in partial
+
+
+def test_unstable_simulations_are_counted_with_what_the_records_cover():
+    trials = all_trials()[:3]
+    trials[0]["metrics"]["unstable_resets"], trials[1]["metrics"]["unstable_resets"] = 3, 0
+    trials[1]["metrics"]["evaluation_unstable_resets"] = {"draws": [1, 0], "curve_env": 2}
+    trials[1]["metrics"]["provenance_resumed"] = [{"commit": FROZEN}]
+    text = family_report(trials, DECLARED, FROZEN, resamples=RESAMPLES)
+    # the two trials that recorded the training count, the one that recorded the evaluations', of 3
+    assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one); " \
+           "in the final evaluations 1 episodes so ended, in 1 of 1 trials; the training curve's env reset 2 times; " \
+           "the evaluations' not counted in 2 trials' records (older code). 1 of 3 trials resumed: their training " \
+           "(and training-curve) counts start at their last resume." in text
+    assert "Unstable" not in family_report(all_trials()[3:6], DECLARED, FROZEN, resamples=RESAMPLES)  # none recorded
 
 
 def test_the_rough_report_breaks_the_terrain_set_down_by_tile():
@@ -175,3 +187,21 @@ def test_the_rough_report_breaks_the_terrain_set_down_by_tile():
     # over the types: (0.6 + 1.0) / 2 = 0.8 and 0.82
     assert "| nsga3 | rough | 2 | 0.710 +- 0.014 | 1.110 +- 0.014 | 0.810 +- 0.014 |" in text
     assert "By tile" not in family_report(all_trials(), DECLARED, FROZEN, resamples=RESAMPLES)  # the family: flat
+
+
+def test_exploratory_cells_are_shown_labelled_and_never_waited_for():
+    from mol_torchrl.reporting.family import ROUGH
+
+    def trial(method, seed, value):
+        return {"method": method, "scenario": "rough", "seed": seed,
+                "metrics": {ROUGH.primary: value + 0.01 * seed,
+                            "provenance": {"commit": FROZEN, "dirty": False, "hostname": "h", "cpu_model": "X"}}}
+
+    declared = {(m, "rough"): range(2) for m in ("terrain-uniform", "terrain-levels", "nsga3")}
+    trials = [trial(m, s, v) for m, v in (("terrain-uniform", 1.0), ("terrain-levels", 0.9), ("nsga3", 0.8))
+              for s in range(2)] + [trial("nsga2", 0, 0.85)]  # the ablation: 1 of its 2 seeds
+    text = family_report(trials, declared, FROZEN, resamples=RESAMPLES, design=ROUGH,
+                         exploratory={("nsga2", "rough"): range(2)})
+    assert "Partial" not in text and "## Family R (Holm over 2)" in text  # not waiting for nsga2's seed 1
+    assert "| nsga2 (exploratory) | rough | 1 (2) | 0.850 |" in text
+    assert "| nsga2 (exploratory) | rough | 0.850 [" in text  # its aggregates row, labelled too

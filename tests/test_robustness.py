@@ -131,24 +131,29 @@ def test_a_partial_reset_redraws_only_the_reset_envs_and_leaves_the_others_alone
         QuadrupedEnv(1, config=QuadrupedConfig(robustness=Robustness(added_mass=(-50.0, 0.0))))
 
 
-
 def test_unstable_evaluation_episodes_are_counted_per_draw(tmp_path, monkeypatch):
-    """An evaluation env that goes unstable is reset and counted, like the training env's: a final
-    draw's env with one simulation far past its stable timestep records its instabilities in
-    metrics.json, and the training envs' count stays theirs."""
+    """An evaluation episode ended by an unstable simulation (reset, its remaining steps at zero
+    velocity) is counted in its own draw: with the first final draw's env holding one simulation
+    far past its stable timestep, that draw counts its measured episodes so ended (grid, population)
+    and the second draw, a fresh env, none; the training envs' count stays theirs."""
     from mol_torchrl.run import measure
 
     made = []
 
-    def unstable_first_env(*args, **kwargs):
+    def first_draw_unstable(*args, **kwargs):
         env = real(*args, **kwargs)
-        env.base_env.sim.batch.expand("opt.timestep")[0] = 0.2  # blows up again and again
+        if not made:
+            env.base_env.sim.batch.expand("opt.timestep")[0] = 0.2  # slot 0 blows up again and again
         made.append(env)
         return env
 
     real = measure.make_env
-    monkeypatch.setattr(measure, "make_env", unstable_first_env)
-    metrics = ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path), "--episode-steps", "10", "--no-figures"])
+    monkeypatch.setattr(measure, "make_env", first_draw_unstable)
+    metrics = ppo_mol.main(["--preset", "smoke", "--out", str(tmp_path), "--episode-steps", "10", "--eval-draws", "2",
+                            "--no-figures"])
     counts = metrics["evaluation_unstable_resets"]
-    assert len(made) == len(counts["draws"]) == 1 and counts["draws"][0] == made[0].base_env.unstable_total > 0
-    assert counts["curve"] == 0 and metrics["unstable_resets"] == 0  # the training curve's and training's envs
+    assert len(made) == 2 and counts["draws"][0] > 0 and counts["draws"][1] == 0, counts
+    # at most one measured episode per batch of the env's slot 0: the grid's and the population's batches
+    size = made[0].batch_size.numel()
+    assert counts["draws"][0] <= -(-125 // size) + -(-len(metrics["population_commands"]) // size)
+    assert counts["curve_env"] == 0 and metrics["unstable_resets"] == 0  # the training curve's and training's envs

@@ -25,18 +25,22 @@ def test_the_rough_queue_starts_only_at_the_named_frozen_commit_unchanged(tmp_pa
     subprocess.run([*GIT, "commit", "-qm", "frozen"], cwd=frozen, check=True)
     head = subprocess.run(["git", "rev-parse", "HEAD"], cwd=frozen, capture_output=True, text=True).stdout.strip()
     python = tmp_path / "python"  # records its arguments and PYTHONPATH
-    python.write_text(f'#!/bin/sh\necho "$PYTHONPATH $*" > {tmp_path / "called"}\n')
+    python.write_text(f'#!/bin/sh\necho "$(pwd) $PYTHONPATH $*" > {tmp_path / "called"}\n')
     python.chmod(0o755)
     protocol = main / "benchmarks" / "protocol_rough.md"
     protocol.parent.mkdir(parents=True)
 
-    protocol.write_text((ROOT / "benchmarks" / "protocol_rough.md").read_text())  # as committed: none named
+    protocol.write_text("# Protocol\n\nNamed here, in one line of the form ``- Frozen commit: `SHA` ``.\n")
     done = run(frozen, main, python)
     assert done.returncode == 1 and "names no frozen commit yet" in done.stderr
-    protocol.write_text(protocol.read_text() + f"\n- Frozen commit: `{'a' * 40}` (named 2026-12-21)\n")
+    protocol.write_text(protocol.read_text() + f"- Frozen commit: `{'a' * 40}` (named 2026-12-21)\n")
     done = run(frozen, main, python)
     assert done.returncode == 1 and f"is at {head}, not the frozen commit {'a' * 40}" in done.stderr
-    protocol.write_text(protocol.read_text().replace("a" * 40, head))
+    two = protocol.read_text() + f"- Frozen commit: `{'b' * 40}` (named again)\n"
+    protocol.write_text(two)
+    done = run(frozen, main, python)
+    assert done.returncode == 1 and "names more than one frozen commit" in done.stderr
+    protocol.write_text(two.replace(f"- Frozen commit: `{'b' * 40}` (named again)\n", "").replace("a" * 40, head))
     (frozen / "recipes" / "compare.py").write_text("# changed\n")
     done = run(frozen, main, python)
     assert done.returncode == 1 and "has changes to tracked files" in done.stderr
@@ -44,6 +48,6 @@ def test_the_rough_queue_starts_only_at_the_named_frozen_commit_unchanged(tmp_pa
     subprocess.run(["git", "checkout", "-q", "--", "."], cwd=frozen, check=True)
     done = run(frozen, main, python)
     assert done.returncode == 0, done.stderr
-    assert (tmp_path / "called").read_text().split() == [
-        str(frozen), "recipes/compare.py", "--preset", "rough", "--out", f"{main}/benchmarks/results/rough",
-        "--no-section"]
+    assert (tmp_path / "called").read_text().split() == [  # in the frozen worktree, its package first
+        str(frozen), str(frozen), "recipes/compare.py", "--preset", "rough",
+        "--out", f"{main}/benchmarks/results/rough", "--no-section"]

@@ -119,11 +119,12 @@ def family_tests(cells: Mapping[tuple[str, str], list[dict]], family: list[Test]
 
 
 def _cell_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Declared, resamples: int,
-               metric: str = PRIMARY) -> list[str]:
+               metric: str = PRIMARY, exploratory: Declared | None = None) -> list[str]:
     rows = ["| method | scenario | n (of declared) | mean +- std | 95% bootstrap interval of the mean | commits | "
             "hosts: seeds |", "|---|---|---|---|---|---|---|"]
-    for (method, scenario), seeds in declared.items():
+    for (method, scenario), seeds in {**declared, **(exploratory or {})}.items():
         runs = cells.get((method, scenario), [])
+        method = method if (method, scenario) in declared else f"{method} (exploratory)"
         x = _scores(runs, metric)
         spread = f"{x.mean():.3f} +- {x.std(ddof=1):.3f}" if len(x) > 1 else (f"{x[0]:.3f}" if len(x) else "n/a")
         interval = "[{:.3f}, {:.3f}]".format(*bootstrap_interval(x, resamples=resamples)[1:]) if len(x) > 1 else "n/a"
@@ -151,8 +152,8 @@ def _secondary_rows(cells: Mapping[tuple[str, str], list[dict]], declared: Decla
             "| method | scenario | n | mean +- std |", "|---|---|---|---|", *rows, ""]
 
 
-def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int, design: Design = FAMILY
-                    ) -> list[str]:
+def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int, design: Design = FAMILY,
+                    exploratory: Iterable[tuple[str, str]] = ()) -> list[str]:
     """rliable's aggregates of each method over the design's scenarios it shares with the baseline:
     the IQM with its stratified bootstrap interval beside the baseline's over the same scenarios
     (rows over different scenarios do not compare), and the probability of improvement over the
@@ -167,7 +168,8 @@ def _aggregate_rows(cells: Mapping[tuple[str, str], list[dict]], resamples: int,
         same = {sc: baseline[sc] for sc in scores}
         iqms = ["{:.3f} [{:.3f}, {:.3f}]".format(*stratified_iqm(s, resamples=resamples)) for s in (scores, same)]
         poi = "{:.2f} [{:.2f}, {:.2f}]".format(*probability_of_improvement_interval(scores, same, resamples=resamples))
-        rows.append(f"| {method} | {', '.join(scores)} | {iqms[0]} | {iqms[1]} | {poi} |")
+        label = f"{method} (exploratory)" if any((method, sc) in exploratory for sc in scores) else method
+        rows.append(f"| {label} | {', '.join(scores)} | {iqms[0]} | {iqms[1]} | {poi} |")
     if not rows:
         return []
     return ["Aggregates (rliable's estimators, stratified over the scenarios named; lower IQM is better):", "",
@@ -236,10 +238,14 @@ def unstable_lines(trials: list[dict]) -> list[str]:
                   if "evaluation_unstable_resets" in t["metrics"]]
     if evaluation:
         final = [sum(e["draws"]) for e in evaluation]
-        line += (f"; in the final evaluations {sum(final)} in {sum(map(bool, final))} of {len(final)} trials, in the "
-                 f"training curve's {sum(e['curve'] for e in evaluation)}")
+        line += (f"; in the final evaluations {sum(final)} episodes so ended, in {sum(map(bool, final))} of "
+                 f"{len(final)} trials; the training curve's env reset {sum(e['curve_env'] for e in evaluation)} times")
     if len(evaluation) < len(trials):
         line += f"; the evaluations' not counted in {len(trials) - len(evaluation)} trials' records (older code)"
+    resumed = sum(bool(t["metrics"].get("provenance_resumed")) for t in trials)
+    if resumed:
+        line += (f". {resumed} of {len(trials)} trials resumed: their training (and training-curve) counts start at "
+                 "their last resume")
     return [line + ".", ""]
 
 
@@ -255,15 +261,20 @@ def _test_rows(rows: list[dict]) -> list[str]:
 
 def family_report(trials: list[dict], declared: Declared, frozen: str,
                   equivalent: Mapping[str, str] | None = None, resamples: int = RESAMPLES,
-                  design: Design = FAMILY, failed: Iterable[tuple[str, str, int]] = ()) -> str:
+                  design: Design = FAMILY, failed: Iterable[tuple[str, str, int]] = (),
+                  exploratory: Declared | None = None) -> str:
     """The markdown report of a declared comparison: ``declared`` its cells and seeds, ``frozen``
     the commit its protocol names, ``design`` what the protocol declares (the family's by
     default), ``failed`` the declared trials reported missing after three failures (the tests
-    then run without them, saying so); trials of other commits are pooled only where
-    ``equivalent`` maps them to it (checked by ``benchmarks/bit_identity.py``), else refused
-    (``ValueError``); ``resamples`` of each bootstrap interval (the protocol's 10 000 by default)."""
-    trials = [t for t in trials if (t["method"], t["scenario"]) in declared]
-    failed = sorted(tuple(f) for f in failed)
+    then run without them, saying so), ``exploratory`` cells shown beside the declared ones
+    (labelled, in the tables and aggregates; the tests never wait for them); trials of other
+    commits are pooled only where ``equivalent`` maps them to it (checked by
+    ``benchmarks/bit_identity.py``), else refused (``ValueError``); ``resamples`` of each
+    bootstrap interval (the protocol's 10 000 by default)."""
+    trials = [t for t in trials if (t["method"], t["scenario"]) in {**declared, **(exploratory or {})}]
+    done = {(t["method"], t["scenario"], t["seed"]) for t in trials}
+    wanted = {(*cell, seed) for cell, seeds in declared.items() for seed in seeds}
+    failed = sorted((set(map(tuple, failed)) & wanted) - done)  # declared, not finished after all, once each
     cells = group(trials)
     check_poolable(cells, equivalent)
     others = sorted({c for runs in cells.values() for c in cell_provenance(runs)["commits"]} - {frozen})
@@ -273,15 +284,17 @@ def family_report(trials: list[dict], declared: Declared, frozen: str,
     total = sum(len(list(seeds)) for seeds in declared.values())
     lines = [f"# {design.title} (frozen commit {frozen[:7]})", ""]
     if gaps:
-        lines += [f"**Partial: {total - sum(map(len, gaps.values())) - len(failed)} of {total} declared trials "
-                  "finished. Descriptive only: the declared tests run once, when every cell is complete.**", ""]
+        lines += [f"**Partial: {len(done & wanted)} of {total} declared trials finished. Descriptive only: the "
+                  "declared tests run once, when every cell is complete.**", ""]
     if failed:
         lines += ["Missing (failed three times, never replaced by another seed): "
                   + ", ".join(f"{m} {sc} seed {seed}" for m, sc, seed in failed) + ".", ""]
     lines += [f"Primary metric: `{design.primary}` (lower is better; {design.reference}).", "",
-              *_cell_rows(cells, declared, resamples, design.primary), "", *unstable_lines(trials)]
-    lines += [*_aggregate_rows(cells, resamples, design), *(_tile_rows(cells, declared) if design.by_tile else []),
-              *_secondary_rows(cells, declared, design), *budget_lines(trials)]
+              *_cell_rows(cells, declared, resamples, design.primary, exploratory), "", *unstable_lines(trials)]
+    shown = {**declared, **(exploratory or {})}
+    lines += [*_aggregate_rows(cells, resamples, design, exploratory or {}),
+              *(_tile_rows(cells, shown) if design.by_tile else []), *_secondary_rows(cells, shown, design),
+              *budget_lines(trials)]
     for title, family in design.families.items() if not gaps else ():
         lines += [f"## {title}", "", *_test_rows(family_tests(cells, family, design.primary, design.borne_out)), ""]
     return "\n".join(lines)

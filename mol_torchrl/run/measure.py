@@ -95,12 +95,14 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         eval_env = make_env(cfg, eval_env_size(cfg, space), seed=eval_draw_seed(cfg.seed, draw))
         grid_k = evaluate(run.policy, eval_env, commands, terrain=flat_tiles(terrain, len(commands)))
         # a population over a task space holds its tiles (``terrain``); over a command space none
-        draws.append((grid_k, evaluate(run.policy, eval_env, population["command"],
-                                       terrain=population.get("terrain", None))))
+        pop_k = evaluate(run.policy, eval_env, population["command"], terrain=population.get("terrain", None))
+        draws.append((grid_k, pop_k))
+        measured = [grid_k, pop_k]
         if tasks is not None:
             terrain_draws.append(evaluate(run.policy, eval_env, tasks["command"], terrain=tasks["terrain"]))
+            measured.append(terrain_draws[-1])
         eval_physics.append(eval_env.base_env.physics_seconds)
-        eval_unstable.append(eval_env.base_env.unstable_total)  # a fresh env's: this draw's episodes only
+        eval_unstable.append(sum(int(d["unstable"].sum()) for d in measured))
     grid, pop_eval = draws[0]
     history = run.progress.history
     grid_draws = [float(g["distance"].mean()) for g, _ in draws]
@@ -133,7 +135,7 @@ def final_metrics(run: Run, timer: Timer) -> FinalMetrics:
         physics_s={"training": run.env.base_env.physics_seconds,
                    "evaluation": run.eval_env.base_env.physics_seconds + sum(eval_physics)},
         unstable_resets=run.env.base_env.unstable_total,
-        evaluation_unstable_resets={"draws": eval_unstable, "curve": run.eval_env.base_env.unstable_total},
+        evaluation_unstable_resets={"draws": eval_unstable, "curve_env": run.eval_env.base_env.unstable_total},
         peak_rss_mb=peak_rss_mb(),
         provenance=provenance(),
         provenance_start=records.get("provenance"),

@@ -98,9 +98,11 @@ class FinalMetrics:
     terrain_mean_distance_draws: list[float] | None = None
     terrain_falls_draws: list[int] | None = None
     terrain_tiles: list[dict] | None = None
-    # the evaluation envs' unstable simulations (an episode that goes unstable ends there, its remaining
-    # steps at zero velocity, as a fall's): each final draw's (grid, population and terrain set) and the
-    # training curve's (this process's); absent from records written before 2026-12-21
+    # unstable simulations in evaluation (such an episode ends there, its remaining steps at zero
+    # velocity, as a fall's): "draws", each final draw's measured episodes that ended so (grid,
+    # population and terrain set); "curve_env", the training curve's env's resets (padding slots and
+    # steps after an episode's end included: an upper bound; this process's only). Absent from
+    # records written before 2026-12-21
     evaluation_unstable_resets: dict | None = None
 
     def as_dict(self) -> dict:
