@@ -62,7 +62,7 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         for ax, scenario in zip(axes[0], scenarios):
             for method in methods:
                 runs = groups.get((method, scenario), [])
-                curve = _eval_curves(runs) if name == "eval_curves" else _reward_curves(runs)
+                curve = eval_curve_band(runs) if name == "eval_curves" else _reward_curves(runs)
                 if curve is None:
                     continue
                 x, mean, std = curve
@@ -81,7 +81,9 @@ def figures(trials: list[dict], out: Path) -> list[Path]:
         plt.close(fig)
     return paths
 
-def _eval_curves(runs: list[dict]):
+def eval_curve_band(runs: list[dict]):
+    """The runs' evaluation curves (grid distance during training) as (simulations, mean, std over
+    runs), cut to the shortest; None unless every run has one."""
     curves = [r["metrics"].get("eval_curve") for r in runs]
     if not runs or not all(curves):
         return None

@@ -17,6 +17,7 @@ import numpy as np
 
 from mol_torchrl.plots import plt
 from mol_torchrl.reporting.family import PRIMARY
+from mol_torchrl.reporting.figures import eval_curve_band
 from mol_torchrl.reporting.pooling import cell_provenance, check_poolable
 from mol_torchrl.reporting.statistics import welch_interval
 from mol_torchrl.reporting.trials import group, methods_in
@@ -111,12 +112,9 @@ def sensitivity_figure(pairs: list[Pair], path: Path) -> Path | None:
             runs = long.get((method, scenario), [])
             if not runs:
                 continue
-            curves = [r["metrics"]["eval_curve"] for r in runs]
-            length = min(len(c) for c in curves)
-            x = np.array([p["simulations"] for p in curves[0][:length]])
-            y = np.array([[p["grid_distance"] for p in c[:length]] for c in curves])
-            ax.plot(x, y.mean(0), lw=1.2, color=f"C{i}", label=f"{method} ({len(runs)})")
-            ax.fill_between(x, y.mean(0) - y.std(0), y.mean(0) + y.std(0), color=f"C{i}", alpha=0.15)
+            x, mean, std = eval_curve_band(runs)
+            ax.plot(x, mean, lw=1.2, color=f"C{i}", label=f"{method} ({len(runs)})")
+            ax.fill_between(x, mean - std, mean + std, color=f"C{i}", alpha=0.15)
             for marker, cell in (("o", short.get((method, scenario), [])), ("s", runs)):
                 at = np.mean([r["metrics"]["simulations"] for r in cell])
                 ax.plot(at, np.mean([r["metrics"][PRIMARY] for r in cell]), marker, color=f"C{i}", ms=5)
