@@ -4,6 +4,7 @@
 #
 #   git worktree add /work/family "$(git log --diff-filter=A --format=%H -- benchmarks/protocol.md)"
 #   nohup benchmarks/run_family.sh /work/family "$PWD" >> runs/family.log 2>&1 &
+#   nohup benchmarks/commit_finished.sh >> runs/commit_finished.log 2>&1 &   # commits each finished trial
 #
 # Rerun it after a stop: finished trials are skipped, checkpointed ones resume. First the two
 # exploratory adr+episodes runs on seed 50 (do its bounds move?), then the family's declared
