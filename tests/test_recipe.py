@@ -222,7 +222,7 @@ def test_paper_preset_settings():
         (["--friction", "1"], "--friction '1.0': expected 'low,high' (two numbers)"),
         (["--robot", "nowhere.xml"], "--robot 'nowhere.xml': expected one of the named robots or the path of an MJCF"),
         (["--control-period", "nan"], "--control-period nan: timestep=0.005: expected finite positive seconds"),
-        (["--preset", "huge"], "--preset 'huge'"),
+        (["--preset", "huge"], "--preset 'huge': expected one of smoke, quick, paper."),
     ],
 )
 def test_bad_config_is_refused_before_any_work(args, message, capsys):
@@ -310,7 +310,7 @@ def test_help_gives_every_flag_a_meaning_and_its_default(capsys, monkeypatch):
     assert ("--scenario {nominal,limited,back,run,rough} the paper's four command spaces, or rough (the nominal "
             "robot on terrain tiles) (default: nominal)") in text
     assert "control steps of a simulation (>= 2) (default: 400)" in text
-    assert "--preset {None,smoke,quick,paper}" in text
+    assert "--preset {smoke,quick,paper} values set before the flags given" in text  # no None among the choices
     assert "--compile, --no-compile" in text
 
 

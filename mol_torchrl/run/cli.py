@@ -51,7 +51,7 @@ def parse_config(argv: Sequence[str] | None = None) -> Config:
         raise SystemExit(0)
     preset = _preset(argv)
     if preset is not None and preset not in PRESETS:
-        refuse(PROG, f"--preset {preset!r}: expected one of {sorted(PRESETS)}.")
+        refuse(PROG, f"--preset {preset!r}: expected one of {', '.join(PRESETS)}.")
     preset_values = PRESETS.get(preset, {})
     default = Config.from_flags(**preset_values, preset=preset)
     cfg = tyro_cli(Config, argv, default=default, prog=PROG, description=DESCRIPTION)

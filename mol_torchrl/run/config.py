@@ -288,7 +288,8 @@ class Config:
 
     seed: int = 0  # seeds torch, the curriculum and the training env's reset noise (>= 0)
     total_simulations: int = 45_000  # the budget: simulations of episode_steps steps, all envs together
-    preset: Literal["smoke", "quick", "paper"] | None = None  # values set before the flags given
+    # values set before the flags given (without one: each flag's own default)
+    preset: Annotated[Literal["smoke", "quick", "paper"] | None, tyro.conf.arg(metavar="{smoke,quick,paper}")] = None
     env: EnvSettings = field(default_factory=EnvSettings)
     reward: RewardSettings = field(default_factory=RewardSettings)
     curriculum: CurriculumSettings = field(default_factory=CurriculumSettings)
