@@ -61,7 +61,7 @@ def parse_mode(mode: str) -> tuple[str, str | None]:
         return mode, None
     if mode.startswith("save:") and len(mode) > 5:
         return "save", mode[5:]
-    raise ValueError(f"--rerun {mode!r}: expected one of {MODES}.")
+    raise ValueError(f"--rerun {mode!r}: expected one of {', '.join(MODES)}.")
 
 
 class RerunStream:
