@@ -26,7 +26,7 @@ def rough(out, *args):
                          "--out", str(out), *args])
 
 
-@pytest.mark.parametrize("curriculum", ["nsga2", "nsga3", "random", "terrain-levels"])
+@pytest.mark.parametrize("curriculum", ["nsga2", "nsga3", "moead", "random", "terrain-levels"])
 def test_smoke_trains_on_rough(tmp_path, curriculum):
     metrics = rough(tmp_path, "--curriculum", curriculum)
     assert metrics["simulations"] >= 40
@@ -37,7 +37,8 @@ def test_smoke_trains_on_rough(tmp_path, curriculum):
     mean = sum(t["mean_distance"] for t in tiles) / len(tiles)
     assert metrics["terrain_mean_distance_over_draws"] == pytest.approx(mean)
     assert all("terrain_distance" in p and "grid_distance" in p for p in metrics["eval_curve"])
-    assert len(metrics["population_commands"]) == 8
+    # MOEA/D: the Das-Dennis weight count nearest the smoke's 8 in 5 objectives is 5 (the next is 15)
+    assert len(metrics["population_commands"]) == (5 if curriculum == "moead" else 8)
     saved = json.loads((tmp_path / "metrics.json").read_text())
     assert saved["schema_version"] == 2 and FinalMetrics.read(tmp_path / "metrics.json").terrain_tiles == tiles
     assert upgrade(saved)["terrain_tiles"] == tiles
