@@ -1,6 +1,9 @@
 # Two commands do all the set-up: `make train` and `make test`. Each builds .venv when missing,
-# installing the CPU build of torch 2.13.0 first so that the project's `torch>=` is already met.
+# installing torch 2.13.0 first so that the project's `torch>=` is already met: the CPU build where
+# pip's own configuration serves it (this project's machines), else from TORCH_INDEX when given
+# (plain PyPI serves Linux the CUDA build: `make TORCH_INDEX=https://download.pytorch.org/whl/cpu test`).
 PYTHON ?= python3
+TORCH_INDEX ?=
 VENV ?= .venv
 # the exact versions the suite last passed with; `make CONSTRAINTS=` takes the newest pyproject.toml allows
 CONSTRAINTS ?= constraints.txt
@@ -12,7 +15,7 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml $(CONSTRAINTS)
 	$(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet torch==2.13.0
+	$(PY) -m pip install --quiet torch==2.13.0 $(if $(TORCH_INDEX),--index-url $(TORCH_INDEX))
 	$(PY) -m pip install --quiet $(if $(CONSTRAINTS),-c $(CONSTRAINTS)) -e ".[dev,ray,warp,export]"
 	touch $(STAMP)
 

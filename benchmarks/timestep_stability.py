@@ -7,10 +7,12 @@ For each candidate timestep (each divides both control periods, 0.02 s and 0.1 s
 - fidelity: a smooth periodic gait-like action for 1 s from the same start, against a reference
   at 0.001 s: base position error after 1 s (median over envs).
 
-    python benchmarks/timestep_stability.py
+    python benchmarks/timestep_stability.py [--no-write]
 """
 
 from __future__ import annotations
+
+import argparse
 
 import numpy as np
 import torch
@@ -66,7 +68,10 @@ def gait_end_positions(dt: float) -> np.ndarray:
     return env.sim.qpos[:, :3].copy()
 
 
-def main() -> None:
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md")
+    args = parser.parse_args(argv)
     reference = gait_end_positions(REFERENCE)
     rows = []
     for dt in CANDIDATES:
@@ -86,7 +91,8 @@ def main() -> None:
         table.append(f"| {dt} | {round(0.02 / dt)} | {height:.3f} | {fell} | {unstable} | {speed:.1f} "
                      f"| {penetration * 1000:.1f} | {error * 100:.2f} |")
     print("\n".join(table))
-    write_section("timestep_stability", "\n".join(table))
+    if not args.no_write:
+        write_section("timestep_stability", "\n".join(table))
 
 
 if __name__ == "__main__":

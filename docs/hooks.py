@@ -21,9 +21,15 @@ def flag_table() -> str:
         doc = get_field_docstring(owner, where.field, ()) or ""
         default = defaults[name]
         shown = ",".join(map(str, default)) if isinstance(default, tuple) else default
-        rows.append(f"| `{flag(name)}` | {where.section or '-'} | `{shown!s}` | "
-                    f"{doc.replace('|', '&#124;')} |")
-    preset_rows = [f"| `{name}` | {', '.join(f'`{flag(k)} {v}`' for k, v in values.items())} |"
+        shown = f"`{shown!s}`" if shown not in ("", ()) else "none"
+        doc = " ".join(doc.split()).replace("|", "&#124;")  # one table row: a comment's lines joined
+        rows.append(f"| `{flag(name)}` | {where.section or '-'} | {shown} | {doc} |")
+
+    def given(key, value):  # as typed: a boolean is --flag or --no-flag
+        return f"`{flag(key) if value else flag(key).replace('--', '--no-', 1)}`" if isinstance(value, bool) \
+            else f"`{flag(key)} {value}`"
+
+    preset_rows = [f"| `{name}` | {', '.join(given(k, v) for k, v in values.items())} |"
                    for name, values in PRESETS.items()]
     return "\n".join(["| flag | section | default | meaning |", "|---|---|---|---|", *rows, "",
                       "Presets:", "", "| preset | sets |", "|---|---|", *preset_rows])

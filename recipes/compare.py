@@ -166,7 +166,7 @@ def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
 
 
 def main(argv=None) -> list[dict]:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))  # its first paragraph
     parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--preset", choices=sorted(PRESETS))
     parser.add_argument("--methods", nargs="+", type=method_label,
