@@ -25,6 +25,8 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
+from mol_torchrl.cli import first_paragraph
+
 ROOT = Path(__file__).resolve().parents[1]
 MACHINE_KEYS = ("wall_time_s", "time_share", "peak_rss_mb", "physics_s", "provenance", "provenance_start",
                 "provenance_resumed")
@@ -68,7 +70,7 @@ def compare_checkpoints(this: Path, base: Path) -> list[str]:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--base", type=Path, required=True)
     parser.add_argument("--methods", nargs="+", default=["nsga2", "moead", "adr", "random"])
     parser.add_argument("--scenarios", nargs="+", default=["nominal", "limited"])

@@ -36,6 +36,7 @@ from pymoo.operators.crossover.ux import UX
 from pymoo.operators.mutation.gauss import GM
 from pymoo.operators.survival.rank_and_crowding import RankAndCrowding
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, NSGA3Curriculum, das_dennis, partitions_for
 from mol_torchrl.task import CommandSpace
 
@@ -116,7 +117,7 @@ def time_pymoo_moead(n_weights, partitions, batches):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--sizes", type=int, nargs="+", default=[50, 1000, 10000])
     parser.add_argument("--no-write", action="store_true")
     args = parser.parse_args()

@@ -23,6 +23,7 @@ from report import write_section  # this folder's: the script's own folder is fi
 from torchrl.checkpoint import Checkpoint, CheckpointRotation
 from tqdm import tqdm
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.envs import OBSERVATION_DIM
 from mol_torchrl.metrics import command_grid, evaluate
 from mol_torchrl.ppo import make_actor_critic
@@ -44,7 +45,7 @@ def load_policy(run: Path):
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("runs", nargs="+", type=Path, help="run directories of recipes/ppo_mol.py")
     parser.add_argument("--seeds", nargs="+", type=int, default=[20_000, 20_001, 20_002, 20_003],
                         help="reset-noise seeds of the evaluation envs (the recipe's own is 10 000 + its seed)")

@@ -21,13 +21,14 @@ from pathlib import Path
 
 from report import write_section  # this folder's: the script's own folder is first on sys.path
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.plots import plot_curves
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--runs", nargs="+", default=["nsga2:0", "nsga2:1", "random:0"], help="curriculum:seed")
     parser.add_argument("--preset", default="quick")
     parser.add_argument("--scenario", default="nominal")

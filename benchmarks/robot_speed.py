@@ -17,6 +17,7 @@ import time
 
 import torch
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.envs import QuadrupedEnv
 from mol_torchrl.envs.robots import ROBOTS
 
@@ -36,7 +37,7 @@ def steps_per_second(env: QuadrupedEnv, steps: int, generator: torch.Generator) 
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--envs", type=int, default=50)
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--rounds", type=int, default=3)

@@ -30,6 +30,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from typing import NamedTuple
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.reporting import write_section
 from mol_torchrl.reporting.family import FROZEN
 from mol_torchrl.reporting.sensitivity import CELLS, TOTAL, sensitivity_figure, sensitivity_report
@@ -108,7 +109,7 @@ def load_pair(cell: Cell) -> tuple[dict, dict]:
 
 
 def main(argv: list[str] | None = None) -> str:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--frozen", type=Path, help="the frozen commit's worktree, whose recipe extends the trials")
     parser.add_argument("--family", type=Path, default=FAMILY, help="the family's trials (read only)")
     parser.add_argument("--out", type=Path, default=OUT, help="where the extensions, archives and report go")

@@ -19,6 +19,7 @@ import json
 import statistics
 from pathlib import Path
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.reporting.comparison import second_half_mean, spearman
 from mol_torchrl.reporting.metrics import PREDICTORS
 
@@ -92,7 +93,7 @@ def predictors(found: dict[str, list], budget: int) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--at", type=int, default=12_000, help="the budget, simulations")
     parser.add_argument("--scenario", default="limited")
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1])

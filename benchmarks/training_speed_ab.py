@@ -22,6 +22,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from mol_torchrl.cli import first_paragraph
+
 ROOT = Path(__file__).resolve().parents[1]
 
 WORKER = r'''
@@ -104,7 +106,7 @@ class Worker:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--base", type=Path, required=True, help="the other checkout (e.g. a git worktree)")
     parser.add_argument("--rounds", type=int, default=12)
     parser.add_argument("--threads", type=int, default=1, help="the recipe's --threads (0: all cores)")

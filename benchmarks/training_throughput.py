@@ -45,6 +45,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import EnvBase, Transform, TransformedEnv
 from torchrl.envs.utils import step_mdp
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.collectors.curriculum_collector import CurriculumCollector
 from mol_torchrl.curriculum import NSGA2Curriculum
 from mol_torchrl.envs import OBSERVATION_DIM, QuadrupedConfig, QuadrupedEnv
@@ -437,7 +438,7 @@ def components(threads: int, rounds: int, out: Path) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--sizes", nargs="+", type=int, default=[50, 256])
     parser.add_argument("--periods", nargs="+", type=float, default=[0.02, 0.1])
     parser.add_argument("--rounds", type=int, default=3)

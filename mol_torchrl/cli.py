@@ -19,6 +19,11 @@ class Refusal(Exception):
     """A bad input, refused before any work: one line for the user, no traceback."""
 
 
+def first_paragraph(doc: str) -> str:
+    """A module docstring's first paragraph as one line: a script's ``--help`` description."""
+    return " ".join(doc.strip().split("\n\n")[0].split())
+
+
 def refuse(prog: str, message: str) -> typing.NoReturn:
     """Print ``prog: error: message`` (one line) on stderr and exit with code 2, as argparse does."""
     print(f"{prog}: error: {' '.join(str(message).split())}", file=sys.stderr)

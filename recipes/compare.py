@@ -27,6 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import mol_torchrl
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.curriculum import parse_curriculum
 from mol_torchrl.reporting import figures, report, write_section
 from mol_torchrl.reporting.family import DESIGNS, FROZEN, family_report
@@ -166,7 +167,7 @@ def finished_trials(jobs: list[tuple[dict, str, list[str]]]) -> list[dict]:
 
 
 def main(argv=None) -> list[dict]:
-    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))  # its first paragraph
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--preset", choices=sorted(PRESETS))
     parser.add_argument("--methods", nargs="+", type=method_label,

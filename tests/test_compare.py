@@ -241,6 +241,15 @@ def test_presets_cover_the_paper_and_the_ablations():
     json.dumps(compare.PRESETS)
 
 
+def test_help_describes_the_script_with_its_whole_first_paragraph(capsys):
+    """--help's description is the docstring's first paragraph, not its first line cut mid-sentence."""
+    with pytest.raises(SystemExit) as exit_info:
+        compare.main(["--help"])
+    assert exit_info.value.code == 0
+    text = " ".join(capsys.readouterr().out.split())
+    assert "locally or on a Ray cluster, then tables, Welch t-tests and figures." in text
+
+
 def test_interquartile_mean_and_its_bootstrap_interval():
     from mol_torchrl.reporting.comparison import iqm_interval
 

@@ -180,7 +180,8 @@ def parse_curriculum(label: str) -> tuple[str, list[str]]:
         return name, variants
     for variant in variants:
         if variant not in VARIANTS:
-            raise ValueError(f"curriculum {label!r}: unknown variant {variant!r}; expected one of {', '.join(VARIANTS)}.")
+            raise ValueError(f"curriculum {label!r}: unknown variant {variant!r}; "
+                             f"expected one of {', '.join(VARIANTS)}.")
     if variants and name not in ("nsga2", "moead"):
         raise ValueError(f"curriculum {label!r}: variants apply to the MOL curricula (nsga2, moead) only.")
     if name != "nsga2" and any(v in SURVIVAL for v in variants):

@@ -88,7 +88,8 @@ def get_robot(robot: str | Path | Robot) -> Robot:
     path = Path(robot)
     if path.suffix.lower() in (".xml", ".mjcf") or path.is_file():
         return Robot(path.stem, path)
-    raise ValueError(f"robot={str(robot)!r}: expected one of {', '.join(sorted(ROBOTS))} or the path of an MJCF (.xml).")
+    raise ValueError(f"robot={str(robot)!r}: expected one of {', '.join(sorted(ROBOTS))} "
+                     "or the path of an MJCF (.xml).")
 
 
 # the constructor keywords of the envs before ``config=`` and ``robot=`` held them (deprecated)
