@@ -15,6 +15,7 @@ from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, front_order
 from mol_torchrl.viz import RerunStream, rank_colors
 
 CHROMIUM = shutil.which("chromium")
+SCALE = 0.5  # device pixels per CSS pixel of the captured page
 playwright = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (pip install '.[dev]')")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="Chromium is not installed (Debian package 'chromium')")
 
@@ -41,7 +42,9 @@ def screenshot(url: str, path: Path, shows=lambda shot: False, timeout_s: float 
                   # nothing beyond this machine (the page links web fonts, the viewer fetches examples)
                   "--host-resolver-rules=MAP * ~NOTFOUND, EXCLUDE localhost, EXCLUDE 127.0.0.1"],
         )
-        page = browser.new_page(viewport={"width": 1600, "height": 900})
+        # the page laid out at 1600 x 900 CSS pixels, drawn at half resolution: a quarter of the pixels
+        # for the software rasterizer to fill and capture, the same layout
+        page = browser.new_page(viewport={"width": 1600, "height": 900}, device_scale_factor=SCALE)
         page.goto(url)
         page.wait_for_selector("#the_canvas_id.visible", state="attached", timeout=timeout_s * 1000)
 
@@ -64,7 +67,7 @@ def population_pixels(shot: Path, colours: np.ndarray) -> int:
     image = (matplotlib.image.imread(shot)[..., :3] * 255).astype(int)
     if len(np.unique(image.reshape(-1, 3), axis=0)) <= 500:
         return 0  # not a rendered UI (a blank loading screen)
-    command_view = image[60:450, :580]
+    command_view = image[round(60 * SCALE):round(450 * SCALE), :round(580 * SCALE)]  # CSS px 60-450 down, 0-580 across
     distance = np.abs(command_view[:, :, None, :] - np.unique(colours, axis=0)[None, None].astype(int)).sum(-1)
     return int((distance.min(-1) < 40).sum())
 
@@ -96,8 +99,9 @@ def test_web_viewer_shows_the_population(tmp_path):
         stream.log_generation(generation, curriculum.population(), fitness=pop, simulations=50 * (generation + 1))
     stream.flush()
     colours = rank_colors(front_order(curriculum.population()["objectives"]).numpy())
-    shot = screenshot(stream.url, Path(tmp_path) / "viewer.png", lambda shot: population_pixels(shot, colours) > 200)
-    assert population_pixels(shot, colours) > 200, f"too few of the population's pixels in command space ({shot})"
+    enough = 200 * SCALE**2  # 50 at half resolution; 249 seen (869 at full resolution, against 200)
+    shot = screenshot(stream.url, Path(tmp_path) / "viewer.png", lambda shot: population_pixels(shot, colours) > enough)
+    assert population_pixels(shot, colours) > enough, f"too few of the population's pixels in command space ({shot})"
 
 
 @pytest.mark.parallel
@@ -122,7 +126,9 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
     rr.serve_web_viewer(web_port=web, open_browser=False, connect_to=uri)
     replay.log_file_from_path(recording)
     replay.flush()
+    # 8 small points: 15 pixels seen at half resolution (76 at full; a replay opened on a timeline
+    # without them shows none)
+    enough = 30 * SCALE**2
     shot = screenshot(f"http://127.0.0.1:{web}/?url={uri}", tmp_path / "replay.png",
-                      lambda shot: population_pixels(shot, colours) > 30)
-    # 8 small points: tens of pixels (a replay opened on a timeline without them shows none)
-    assert population_pixels(shot, colours) > 30, f"the population does not show in command space ({shot})"
+                      lambda shot: population_pixels(shot, colours) > enough)
+    assert population_pixels(shot, colours) > enough, f"the population does not show in command space ({shot})"
