@@ -27,6 +27,7 @@ from pymoo.optimize import minimize
 from pymoo.problems import get_problem
 from pymoo.util.ref_dirs import get_reference_directions
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.curriculum import MOEADCurriculum, NSGA2Curriculum, Schedule
 from mol_torchrl.task import CommandSpace
 
@@ -61,7 +62,7 @@ def theirs(algorithm, problem, generations, seed):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--generations", type=int, default=200)
     parser.add_argument("--seeds", type=int, default=5)
     parser.add_argument("--no-write", action="store_true")

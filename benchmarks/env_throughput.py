@@ -41,6 +41,7 @@ from mujoco.batch import Batch
 from torchrl.envs import GymEnv, ParallelEnv, SerialEnv, TransformedEnv
 
 from mol_torchrl import ENV_ID
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.envs import QuadrupedConfig, QuadrupedEnv
 from mol_torchrl.task import UniformCommands, VelocityCommand
 
@@ -221,7 +222,7 @@ def measure(methods, rounds):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--sizes", type=int, nargs="+", default=[1, 16, 64, 256])
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--no-write", action="store_true", help="print only; leave benchmarks/README.md")

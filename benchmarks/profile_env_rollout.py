@@ -11,9 +11,10 @@ import time
 
 import training_throughput as ladder  # this folder's: the script's own folder is first on sys.path
 
+from mol_torchrl.cli import first_paragraph
 from mol_torchrl.run import parse_config
 
-parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
 parser.add_argument("--seconds", type=float, default=25.0)
 args = parser.parse_args()
 

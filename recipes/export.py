@@ -19,13 +19,13 @@ from pathlib import Path
 import torch
 
 import mol_torchrl
-from mol_torchrl.cli import Refusal
+from mol_torchrl.cli import Refusal, first_paragraph
 from mol_torchrl.export import write_export
 from mol_torchrl.run import RunDir, make_env
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--checkpoint", required=True, help="a run directory or a checkpoint path")
     parser.add_argument("--format", choices=("onnx", "torchscript", "both"), default="both")

@@ -31,7 +31,7 @@ from tensordict import TensorDict
 from torchrl.envs import ExplorationType, set_exploration_type
 
 import mol_torchrl
-from mol_torchrl.cli import Refusal
+from mol_torchrl.cli import Refusal, first_paragraph
 from mol_torchrl.run import RunDir, make_env
 from mol_torchrl.task import terrain_task_of
 from mol_torchrl.viz import RerunStream
@@ -107,7 +107,7 @@ def terrain_tile(given: tuple[str, str], types: tuple[str, ...]) -> list[float]:
 
 
 def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=first_paragraph(__doc__))
     parser.add_argument("--version", action="version", version=f"%(prog)s (mol_torchrl {mol_torchrl.__version__})")
     parser.add_argument("--checkpoint", required=True, help="a run directory or a checkpoint path")
     parser.add_argument("--command", type=float, nargs=3, action="append", metavar=("VX", "VY", "WZ"))

@@ -70,7 +70,7 @@ def run(export: Path, command, steps: int, init: Path | None = None) -> dict:
 
 
 def main(argv=None) -> dict:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(description=" ".join(__doc__.split("\n\n")[0].split()))  # no mol_torchrl here
     parser.add_argument("export", type=Path, help="the directory recipes/export.py wrote")
     parser.add_argument("--command", type=float, nargs=3, default=[0.0, 0.0, 0.0], metavar=("VX", "VY", "WZ"))
     parser.add_argument("--steps", type=int, default=250, help="control steps")
