@@ -241,7 +241,8 @@ def unstable_lines(trials: list[dict]) -> list[str]:
         line += (f"; in the final evaluations {sum(final)} episodes so ended, in {sum(map(bool, final))} of "
                  f"{len(final)} trials; the training curve's env reset {sum(e['curve_env'] for e in evaluation)} times")
     if len(evaluation) < len(trials):
-        line += f"; the evaluations' not counted in {len(trials) - len(evaluation)} trials' records (older code)"
+        line += (f"; the evaluations' counts are not in {len(trials) - len(evaluation)} trials' records (their commit "
+                 "predates that count)")
     resumed = sum(bool(t["metrics"].get("provenance_resumed")) for t in trials)
     if resumed:
         line += (f". {resumed} of {len(trials)} trials resumed: their training (and training-curve) counts start at "
