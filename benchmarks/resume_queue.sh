@@ -6,6 +6,7 @@
 #
 # The queue (run_family.sh) skips finished trials and resumes checkpointed ones; its log is
 # runs/family.log, the committer's (commit_finished.sh) runs/commit_finished.log.
+# A git index.lock left by a killed session is removed when no git command or committer runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 main=$PWD
@@ -24,6 +25,11 @@ if pgrep -f "benchmarks/run_family.sh" >/dev/null; then
 else
   nohup benchmarks/run_family.sh "$worktree" "$main" >> runs/family.log 2>&1 &
   echo "queue started from $worktree (runs/family.log)"
+fi
+lock=$(git rev-parse --git-path index.lock)
+if [ -e "$lock" ] && ! pgrep -f "benchmarks/commit_finished.sh" >/dev/null && ! pgrep -x git >/dev/null; then
+  rm -f "$lock"  # left by a git command killed with the last session: it would block every commit
+  echo "removed a stale $lock"
 fi
 if pgrep -f "benchmarks/commit_finished.sh" >/dev/null; then
   echo "the committer is already running"
