@@ -26,14 +26,14 @@ else
   nohup benchmarks/run_family.sh "$worktree" "$main" >> runs/family.log 2>&1 &
   echo "queue started from $worktree (runs/family.log)"
 fi
-lock=$(git rev-parse --git-path index.lock)
-if [ -e "$lock" ] && ! pgrep -f "benchmarks/commit_finished.sh" >/dev/null && ! pgrep -x git >/dev/null; then
-  rm -f "$lock"  # left by a git command killed with the last session: it would block every commit
-  echo "removed a stale $lock"
-fi
 if pgrep -f "benchmarks/commit_finished.sh" >/dev/null; then
   echo "the committer is already running"
 else
+  lock=$(git rev-parse --git-path index.lock)
+  if [ -e "$lock" ] && ! pgrep -x git >/dev/null; then
+    rm -f "$lock"  # left by a git command killed with the last session: it would block every commit
+    echo "removed a stale $lock"
+  fi
   nohup benchmarks/commit_finished.sh >> runs/commit_finished.log 2>&1 &
   echo "committer started (runs/commit_finished.log)"
 fi

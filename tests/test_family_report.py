@@ -166,8 +166,7 @@ def test_unstable_simulations_are_counted_with_what_the_records_cover():
     assert "Unstable simulations in training (each env reset and counted): 3 in 1 of 2 trials (at most 3 in one); " \
            "in the final evaluations 1 episodes so ended, in 1 of 1 trials; the training curve's env reset 2 times; " \
            "the evaluations' counts are not in 2 trials' records (their commit predates that count). 1 of 3 trials " \
-           "resumed: their training " \
-           "(and training-curve) counts start at their last resume." in text
+           "resumed: their training (and training-curve) counts start at their last resume." in text
     assert "Unstable" not in family_report(all_trials()[3:6], DECLARED, FROZEN, resamples=RESAMPLES)  # none recorded
 
 
