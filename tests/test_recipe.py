@@ -26,8 +26,10 @@ def smoke(tmp_path, *args):
 
 
 def short_smoke(tmp_path, *args):
-    """Smoke with 10-step episodes: what a test of a flag's plumbing needs, at a quarter of the cost."""
-    return smoke(tmp_path, "--episode-steps", "10", *args)
+    """Smoke with 10-step episodes and no grid evaluation during training (the final one still
+    runs): what a test of a flag's plumbing needs, at a quarter of smoke's cost. A test of the
+    evaluation curve passes smoke's own ``--eval-every 1`` (the last value of a flag wins)."""
+    return smoke(tmp_path, "--episode-steps", "10", "--eval-every", "0", *args)
 
 
 def test_smoke_writes_every_output(tmp_path):
@@ -49,8 +51,8 @@ def test_smoke_writes_every_output(tmp_path):
 
 
 def test_no_figures_draws_no_png_and_changes_nothing_else(tmp_path):
-    drawn = short_smoke(tmp_path / "drawn", "--total-simulations", "16")
-    undrawn = short_smoke(tmp_path / "undrawn", "--total-simulations", "16", "--no-figures")
+    drawn = short_smoke(tmp_path / "drawn", "--total-simulations", "16", "--eval-every", "1")
+    undrawn = short_smoke(tmp_path / "undrawn", "--total-simulations", "16", "--eval-every", "1", "--no-figures")
     assert sorted(p.name for p in (tmp_path / "drawn").glob("*.png")) == ["eval_curve.png", "population.png",
                                                                           "reward_curve.png"]
     assert not list((tmp_path / "undrawn").glob("*.png"))
@@ -112,8 +114,8 @@ def test_smoke_every_curriculum(tmp_path, curriculum):
 def test_evaluation_during_training_is_logged_and_changes_nothing_else(tmp_path):
     """Every generation (smoke: --eval-every 1) a grid evaluation point in metrics.json, the CSV
     logs and the PNG; the training itself is the same as without evaluations."""
-    with_eval = short_smoke(tmp_path / "eval", "--seed", "2")
-    without = short_smoke(tmp_path / "none", "--seed", "2", "--eval-every", "0")
+    with_eval = short_smoke(tmp_path / "eval", "--seed", "2", "--eval-every", "1")
+    without = short_smoke(tmp_path / "none", "--seed", "2")
     assert with_eval["mean_reward_curve"] == without["mean_reward_curve"]
     assert with_eval["grid_mean_distance"] == without["grid_mean_distance"]
     points = with_eval["eval_curve"]

@@ -21,6 +21,8 @@ from mol_torchrl.curriculum.variants import variant_options
 from mol_torchrl.task import CommandSpace
 
 SPACE = CommandSpace()
+# the recipe runs of the viewer tests: what they draw is the curriculum's, so no grid evaluation during training
+SHORT_SMOKE = ["--preset", "smoke", "--episode-steps", "10", "--eval-every", "0"]
 
 
 def told(commands, velocity, positive):
@@ -208,7 +210,7 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
     ppo_mol = load("recipes/ppo_mol.py")
 
     recording = tmp_path / "run.rrd"
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", f"nsga2+{variant}",
+    ppo_mol.main([*SHORT_SMOKE, "--curriculum", f"nsga2+{variant}",
                   "--rerun", f"save:{recording}", "--out", str(tmp_path / "run")])
     points = {}
     for chunk in RrdReader(str(recording)).stream():
@@ -231,7 +233,7 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
             assert (values <= 1).all()
     assert (tmp_path / "run" / "variant.png").is_file()
     paper = tmp_path / "paper.rrd"
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--rerun", f"save:{paper}",
+    ppo_mol.main([*SHORT_SMOKE, "--rerun", f"save:{paper}",
                   "--out", str(tmp_path / "paper")])
     assert not (tmp_path / "paper" / "variant.png").exists()
     entities = {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
@@ -250,7 +252,7 @@ def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path
     ppo_mol = load("recipes/ppo_mol.py")
 
     recording = tmp_path / "run.rrd"
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--curriculum", "nsga2+immigrants50",
+    ppo_mol.main([*SHORT_SMOKE, "--curriculum", "nsga2+immigrants50",
                   "--rerun", f"save:{recording}", "--out", str(tmp_path / "run")])
     logged = []
     for chunk in RrdReader(str(recording)).stream():
@@ -260,7 +262,7 @@ def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path
     assert [len(points) for points in logged] == [0, 4, 4]  # smoke: 3 generations of 8, the first not bred
     assert (tmp_path / "run" / "immigrants.png").is_file()
     paper = tmp_path / "paper.rrd"
-    ppo_mol.main(["--preset", "smoke", "--episode-steps", "10", "--rerun", f"save:{paper}",
+    ppo_mol.main([*SHORT_SMOKE, "--rerun", f"save:{paper}",
                   "--out", str(tmp_path / "paper")])
     assert not (tmp_path / "paper" / "immigrants.png").exists()
     assert "/command_space/immigrants" not in {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
