@@ -20,6 +20,8 @@ family=benchmarks/results/family
 sensitivity=benchmarks/results/sensitivity
 every=${EVERY:-300}
 extended=$("$python" -c "from mol_torchrl.reporting.sensitivity import TOTAL; print(TOTAL)")
+declared=$("$python" -c "import runpy; c = runpy.run_path('recipes/compare.py')
+print(sum(len(seeds) for seeds in c['declared'](c['FAMILY'][0]).values()))")  # the protocol's trials: 125
 family_report=(benchmarks/README.md "$family/family.md" "$family/report.md" "$family/figures")
 sensitivity_report=(benchmarks/README.md "$sensitivity/report.md" "$sensitivity/eval_curves.png")
 code=(mol_torchrl recipes benchmarks/run_sensitivity.py)
@@ -35,7 +37,11 @@ busy() {  # a merge, rebase, cherry-pick or revert of someone's own is under way
 changed() { [ -n "$(git status --porcelain --untracked-files=all -- "$@")" ]; }  # differs from HEAD
 
 commit() {  # message, paths...: retried while another git command holds the index; unstaged on failure
-  local message=$1; shift
+  local message=$1 kept=() path; shift
+  for path in "$@"; do  # a path neither on disk nor in git (a figure not drawn yet) would fail `git add`
+    if [ -e "$path" ] || git ls-files --error-unmatch -- "$path" >/dev/null 2>&1; then kept+=("$path"); fi
+  done
+  set -- "${kept[@]}"
   for _ in 1 2 3; do
     git add -- "$@" 2>/dev/null && git commit -q -m "$message" -- "$@" && return 0
     sleep 10
@@ -89,7 +95,7 @@ while true; do
       || commit "Budget sensitivity: source archives of the finished family trials (run_sensitivity.py --archive)" \
         "$sensitivity/sources"
     count=$(git ls-files "$family/trials/*/metrics.json" | wc -l)
-    report "Family ($count of 125)" family "$python recipes/compare.py --preset family --report-only" "${family_report[@]}" \
+    report "Family ($count of $declared)" family "$python recipes/compare.py --preset family --report-only" "${family_report[@]}" \
       && family_pending=0
   fi
   if [ "$sensitivity_pending" = 1 ]; then
