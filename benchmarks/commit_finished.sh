@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
-# Commits the declared family's trials and the budget sensitivity's extensions as they finish,
-# beside the running queue (run_family.sh), so that a session that stops loses no finished trial:
+# Commits the declared family's trials, the budget sensitivity's extensions and the rough-terrain
+# comparison's trials as they finish, beside the running queue (run_family.sh, then run_rough.sh),
+# so that a session that stops loses no finished trial:
 #
 #   nohup benchmarks/commit_finished.sh >> runs/commit_finished.log 2>&1 &
 #
-# Every few minutes: each finished trial whose records differ from HEAD's (a family trial once its
-# metrics.json exists; an extension once its metrics.json records the extended budget) gets its
+# Every few minutes: each finished trial whose records differ from HEAD's (a family or rough trial
+# once its metrics.json exists; an extension once its metrics.json records the extended budget) gets its
 # metrics.json and config.json committed alone, as the protocol says; then the sensitivity's
 # source archives (run_sensitivity.py --archive) and the regenerated partial reports. Only the
 # paths named are committed (`git commit -- PATHS`), but each with its whole working-tree
@@ -18,12 +19,15 @@ cd "$(dirname "$0")/.."
 python=${PYTHON:-.venv/bin/python}
 family=benchmarks/results/family
 sensitivity=benchmarks/results/sensitivity
+rough=benchmarks/results/rough
 every=${EVERY:-300}
 extended=$("$python" -c "from mol_torchrl.reporting.sensitivity import TOTAL; print(TOTAL)")
 declared=$("$python" -c "import runpy; c = runpy.run_path('recipes/compare.py')
-print(sum(len(seeds) for seeds in c['declared'](c['FAMILY'][0]).values()))")  # the protocol's trials: 125
+print(*(sum(len(seeds) for seeds in c['declared'](c[stage][0]).values()) for stage in ('FAMILY', 'ROUGH')))")
+read -r family_declared rough_declared <<< "$declared"  # the protocols' trials: 125 and 20
 family_report=(benchmarks/README.md "$family/family.md" "$family/report.md" "$family/figures")
 sensitivity_report=(benchmarks/README.md "$sensitivity/report.md" "$sensitivity/eval_curves.png")
+rough_report=(benchmarks/README.md "$rough/rough.md" "$rough/report.md" "$rough/figures")
 code=(mol_torchrl recipes benchmarks/run_sensitivity.py)
 
 log() { echo "$(date -u +%FT%TZ) $*"; }
@@ -60,7 +64,7 @@ own_section_only() {  # section: whether benchmarks/README.md differs from HEAD'
 import re, sys
 section = re.compile(r'<!-- %s:start -->.*?<!-- %s:end -->' % ((re.escape(sys.argv[1]),) * 2), re.S)
 head, work = sys.stdin.read(), open('benchmarks/README.md').read()
-sys.exit(section.sub('', head) != section.sub('', work))" "$1"
+sys.exit(section.sub('', head).rstrip() != section.sub('', work).rstrip())" "$1"  # a new section is appended
 }
 
 report() {  # name, section, command, paths...: regenerate and commit a report unless someone's work is in progress
@@ -73,9 +77,10 @@ report() {  # name, section, command, paths...: regenerate and commit a report u
 }
 
 family_pending=1 sensitivity_pending=1  # at start, too: finishes what a stopped pass left
+rough_pending=0; [ -d "$rough/trials" ] && rough_pending=1  # no rough report before its first trial
 while true; do
   if busy; then sleep "$every"; continue; fi
-  for metrics in "$family"/trials/*/metrics.json "$sensitivity"/trials/*/metrics.json; do
+  for metrics in "$family"/trials/*/metrics.json "$sensitivity"/trials/*/metrics.json "$rough"/trials/*/metrics.json; do
     [ -e "$metrics" ] || continue
     dir=$(dirname "$metrics") name=$(basename "$(dirname "$metrics")")
     case "$dir" in *.copying|*.unpacking) continue ;; esac
@@ -83,6 +88,8 @@ while true; do
     if [[ $dir == "$sensitivity"/* ]]; then
       finished "$dir" "$extended" || continue  # a copy holds its family trial's records until extended
       what="Budget sensitivity: $name extended to $extended simulations" pending=sensitivity_pending
+    elif [[ $dir == "$rough"/* ]]; then
+      what="Rough trial $name finished" pending=rough_pending
     else
       what="Family trial $name finished" pending=family_pending
     fi
@@ -95,12 +102,17 @@ while true; do
       || commit "Budget sensitivity: source archives of the finished family trials (run_sensitivity.py --archive)" \
         "$sensitivity/sources"
     count=$(git ls-files "$family/trials/*/metrics.json" | wc -l)
-    report "Family ($count of $declared)" family "$python recipes/compare.py --preset family --report-only" "${family_report[@]}" \
+    report "Family ($count of $family_declared)" family "$python recipes/compare.py --preset family --report-only" "${family_report[@]}" \
       && family_pending=0
   fi
   if [ "$sensitivity_pending" = 1 ]; then
     report "Budget sensitivity" sensitivity "$python benchmarks/run_sensitivity.py --report-only" "${sensitivity_report[@]}" \
       && sensitivity_pending=0
+  fi
+  if [ "$rough_pending" = 1 ]; then
+    count=$(git ls-files "$rough/trials/*/metrics.json" | wc -l)
+    report "Rough ($count of $rough_declared)" rough "$python recipes/compare.py --preset rough --report-only" \
+      "${rough_report[@]}" && rough_pending=0
   fi
   sleep "$every"
 done
