@@ -7,7 +7,8 @@
 #
 # Every few minutes: each finished trial whose records differ from HEAD's (a family or rough trial
 # once its metrics.json exists; an extension once its metrics.json records the extended budget) gets its
-# metrics.json and config.json committed alone, as the protocol says; then the sensitivity's
+# metrics.json and config.json committed alone, as the protocol says (with the removal of its
+# parked checkpoint, benchmarks/park_trials.py, where it has one); then the sensitivity's
 # source archives (run_sensitivity.py --archive) and the regenerated partial reports. Only the
 # paths named are committed (`git commit -- PATHS`), but each with its whole working-tree
 # content: so a report is regenerated and committed only while the code that writes it has no
@@ -87,14 +88,17 @@ while true; do
     changed "$metrics" "$dir/config.json" || continue
     if [[ $dir == "$sensitivity"/* ]]; then
       finished "$dir" "$extended" || continue  # a copy holds its family trial's records until extended
-      what="Budget sensitivity: $name extended to $extended simulations" pending=sensitivity_pending
+      what="Budget sensitivity: $name extended to $extended simulations" pending=sensitivity_pending study=sensitivity
     elif [[ $dir == "$rough"/* ]]; then
-      what="Rough trial $name finished" pending=rough_pending
+      what="Rough trial $name finished" pending=rough_pending study=rough
     else
-      what="Family trial $name finished" pending=family_pending
+      what="Family trial $name finished" pending=family_pending study=family
     fi
+    parked=benchmarks/results/parked/$study/$name.tar.gz  # its checkpoint carried between machines: done with
+    rm -f "$parked"
     frozen=$("$python" -c "import json,sys; print(json.load(open(sys.argv[1]))['provenance']['commit'][:7])" "$dir/config.json" 2>/dev/null || echo "?")
-    commit "$what (frozen $frozen)" "$metrics" "$dir/config.json" && log "committed $name" && printf -v "$pending" 1
+    commit "$what (frozen $frozen)" "$metrics" "$dir/config.json" "$parked" && log "committed $name" \
+      && printf -v "$pending" 1
   done
   if [ "$family_pending" = 1 ]; then
     "$python" benchmarks/run_sensitivity.py --archive >/dev/null  # a no-op once every source is archived

@@ -4,8 +4,10 @@
 #
 #   benchmarks/resume_queue.sh [FROZEN_WORKTREE]      # default: ../family beside this checkout
 #
-# The queue (run_family.sh) skips finished trials and resumes checkpointed ones; its log is
-# runs/family.log, the committer's (commit_finished.sh) runs/commit_finished.log.
+# The queue (run_family.sh) skips finished trials and resumes checkpointed ones, those parked by
+# the last session (benchmarks/park_trials.py --park) unpacked first where this machine has no
+# checkpoint of them; its log is runs/family.log, the committer's (commit_finished.sh)
+# runs/commit_finished.log. Before a session ends: `python benchmarks/park_trials.py --park`.
 # A git index.lock left by a killed session is removed when no git command or committer runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -23,6 +25,7 @@ mkdir -p runs
 if pgrep -f "benchmarks/run_family.sh" >/dev/null; then
   echo "the queue is already running"
 else
+  "$python" benchmarks/park_trials.py --unpark
   nohup benchmarks/run_family.sh "$worktree" "$main" >> runs/family.log 2>&1 &
   echo "queue started from $worktree (runs/family.log)"
 fi

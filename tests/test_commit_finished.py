@@ -1,7 +1,8 @@
 """benchmarks/commit_finished.sh, in a scratch repository with stand-ins for what it calls (the
 package's ``finished`` and ``TOTAL``, compare.py's declared cells and reports, run_sensitivity.py):
 each finished trial of the family and of the rough comparison is committed alone, then each
-report with its count of the declared trials, even where a figure it names is not drawn yet; a
+report with its count of the declared trials, even where a figure it names is not drawn yet (a
+trial's parked checkpoint is removed in its commit); a
 report whose code has uncommitted changes is held back while its trials are still committed."""
 
 import os
@@ -75,6 +76,8 @@ STAND_INS = {
         <!-- sensitivity:end -->
         """,
     "benchmarks/results/sensitivity/report.md": "nothing yet\n",
+    # the family trial's checkpoint, parked by an earlier session (benchmarks/park_trials.py)
+    "benchmarks/results/parked/family/random-limited-seed0.tar.gz": "an archive\n",
 }
 
 
@@ -128,7 +131,9 @@ def test_finished_trials_and_their_reports_are_committed_and_a_report_is_held_ba
         wait_for(lambda: any(m.startswith("Rough (1 of 2) report") for m in log(repo)), committer, output)
         trials = "benchmarks/results/{}/trials/{}/{}"
         assert committed(repo, "Family trial random-limited-seed0 finished (frozen 6c58a87)") == [
-            trials.format("family", "random-limited-seed0", name) for name in ("config.json", "metrics.json")]
+            *(trials.format("family", "random-limited-seed0", name) for name in ("config.json", "metrics.json")),
+            "benchmarks/results/parked/family/random-limited-seed0.tar.gz"]  # removed: the trial is done with it
+        assert not (repo / "benchmarks" / "results" / "parked" / "family" / "random-limited-seed0.tar.gz").exists()
         assert committed(repo, "Rough trial nsga3-rough-seed0 finished (frozen 6c58a87)") == [
             trials.format("rough", "nsga3-rough-seed0", name) for name in ("config.json", "metrics.json")]
         assert committed(repo, "Family (1 of 3) report regenerated") == [

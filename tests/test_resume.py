@@ -82,6 +82,34 @@ def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path, longer, finishe
     assert [int(r.split(",")[0]) for r in rows] == [8 * k for k in range(1, 9)]  # every rollout logged once
 
 
+@pytest.mark.xdist_group("resumed")  # one worker makes the module's two reference runs
+def test_a_trial_parked_on_one_machine_resumes_on_the_next_as_if_never_stopped(tmp_path, longer, finished):
+    """benchmarks/park_trials.py: a running family trial (the 48-simulation run, its budget 64) is
+    archived; on a "new machine" its directory holds config.json only (a recovered checkout's); the
+    archive is unpacked there and the queue's resume ends with the uninterrupted run's metrics. A
+    finished trial is not parked, and a trial with its own checkpoint here is not overwritten."""
+    park_trials = load("benchmarks/park_trials.py")
+    results = tmp_path / "results"
+    running, done = results / "family" / "trials" / "nsga2-nominal-seed0", results / "family" / "trials" / "done"
+    shutil.copytree(finished, running)
+    shutil.copytree(finished, done)
+    config = json.loads((running / "config.json").read_text())
+    (running / "config.json").write_text(json.dumps({**config, "total_simulations": 64}))
+    (running / "metrics.json").unlink()  # a trial stopped mid-run: a checkpoint, no metrics
+    parked = park_trials.main(["--park", "--results", str(results), "--no-commit"])
+    assert parked == [results / "parked" / "family" / "nsga2-nominal-seed0.tar.gz"]
+    assert park_trials.main(["--unpark", "--results", str(results)]) == []  # its checkpoint is here
+    records = (running / "config.json").read_text()
+    shutil.rmtree(running)  # the next machine
+    running.mkdir()
+    (running / "config.json").write_text(records)
+    assert park_trials.main(["--unpark", "--results", str(results)]) == [running]
+    resumed = ppo_mol.main(["--out", str(running), "--resume"])
+    for key in SAME:
+        assert resumed[key] == longer[key], key
+    assert len(json.loads((running / "config.json").read_text())["resumed"]) == 1
+
+
 def test_resume_without_a_run_or_a_checkpoint_is_refused(tmp_path, capsys):
     capsys.readouterr()
     assert "holds no run" in refused(capsys, ["--out", str(tmp_path / "nothing"), "--resume"])

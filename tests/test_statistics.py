@@ -120,6 +120,10 @@ def test_cells_of_one_commit_pool_and_others_are_refused_unless_declared_equival
     check_poolable({("random", "run"): same})
     info = cell_provenance(same)
     assert info["commits"] == ["a"] and info["seeds_by_host"] == {"h1 (X)": [0], "h2 (X)": [1]}
+    moved = _trial(2, "a", host="h2")  # started on h1, resumed and finished on h2: both hosts trained it
+    moved["metrics"]["provenance_start"] = {**moved["metrics"]["provenance"], "hostname": "h1"}
+    moved["metrics"]["provenance_resumed"] = [moved["metrics"]["provenance"]]
+    assert cell_provenance([*same, moved])["seeds_by_host"] == {"h1 (X)": [0, 2], "h2 (X)": [1, 2]}
     mixed = [_trial(0, "a"), _trial(1, "b")]
     with pytest.raises(ValueError, match=r"random / run: its trials come from commits \['a', 'b'\]"):
         check_poolable({("random", "run"): mixed})

@@ -32,11 +32,12 @@ def trial_commits(trial: dict) -> set[str]:
 
 def cell_provenance(runs: list[dict]) -> dict:
     """The commits and hosts of a cell's trials, whether any ran from a dirty tree, and which seeds
-    each host ran."""
+    each host ran: a trial resumed on another machine (its checkpoint parked, or extended) is listed
+    under every host that trained part of it."""
     hosts = defaultdict(list)
     for trial in runs:
-        for record in _records(trial)[-1:] or [{}]:  # the host that finished it
-            host = f"{record.get('hostname', '?')} ({record.get('cpu_model', '?')})" if record else UNKNOWN
+        own = {f"{r.get('hostname', '?')} ({r.get('cpu_model', '?')})" for r in _records(trial)} or {UNKNOWN}
+        for host in own:
             hosts[host].append(trial["seed"])
     return {"commits": sorted(set().union(*(trial_commits(t) for t in runs))),
             "hosts": sorted(hosts),
