@@ -43,9 +43,10 @@ changed() { [ -n "$(git status --porcelain --untracked-files=all -- "$@")" ]; } 
 
 commit() {  # message, paths...: retried while another git command holds the index; unstaged on failure
   local message=$1 kept=() path; shift
-  for path in "$@"; do  # a path neither on disk nor in git (a figure not drawn yet) would fail `git add`
-    if [ -e "$path" ] || git ls-files --error-unmatch -- "$path" >/dev/null 2>&1; then kept+=("$path"); fi
+  for path in "$@"; do  # a path with no file on disk or in git (a figure not drawn yet) would fail `git add`
+    [ -n "$(git ls-files --cached --others --exclude-standard -- "$path")" ] && kept+=("$path")
   done
+  (( ${#kept[@]} )) || return 0  # nothing to commit (`git commit --` alone would commit the whole index)
   set -- "${kept[@]}"
   for _ in 1 2 3; do
     git add -- "$@" 2>/dev/null && git commit -q -m "$message" -- "$@" && return 0
@@ -78,13 +79,14 @@ report() {  # name, section, command, paths...: regenerate and commit a report u
 }
 
 family_pending=1 sensitivity_pending=1  # at start, too: finishes what a stopped pass left
-rough_pending=0; [ -d "$rough/trials" ] && rough_pending=1  # no rough report before its first trial
+rough_pending=0  # no rough report before its first trial's records are committed
+[ -n "$(git ls-files "$rough/trials/*/metrics.json")" ] && rough_pending=1
 while true; do
   if busy; then sleep "$every"; continue; fi
   for metrics in "$family"/trials/*/metrics.json "$sensitivity"/trials/*/metrics.json "$rough"/trials/*/metrics.json; do
     [ -e "$metrics" ] || continue
     dir=$(dirname "$metrics") name=$(basename "$(dirname "$metrics")")
-    case "$dir" in *.copying|*.unpacking) continue ;; esac
+    case "$dir" in *.copying|*.unpacking|*.unparked) continue ;; esac
     changed "$metrics" "$dir/config.json" || continue
     if [[ $dir == "$sensitivity"/* ]]; then
       finished "$dir" "$extended" || continue  # a copy holds its family trial's records until extended
@@ -99,6 +101,14 @@ while true; do
     frozen=$("$python" -c "import json,sys; print(json.load(open(sys.argv[1]))['provenance']['commit'][:7])" "$dir/config.json" 2>/dev/null || echo "?")
     commit "$what (frozen $frozen)" "$metrics" "$dir/config.json" "$parked" && log "committed $name" \
       && printf -v "$pending" 1
+  done
+  for parked in $(git ls-files "benchmarks/results/parked/*/*.tar.gz"); do  # parked after its trial's commit
+    study=$(basename "$(dirname "$parked")") name=$(basename "$parked" .tar.gz)
+    records=benchmarks/results/$study/trials/$name/metrics.json
+    if [ -n "$(git ls-files -- "$records")" ] && ! changed "$records"; then
+      rm -f "$parked"
+      commit "Parked checkpoint of $name removed: the trial's records are committed" "$parked"
+    fi
   done
   if [ "$family_pending" = 1 ]; then
     "$python" benchmarks/run_sensitivity.py --archive >/dev/null  # a no-op once every source is archived

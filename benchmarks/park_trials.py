@@ -11,7 +11,8 @@ comparison that has a checkpoint (its last checkpoint, logs and records, as
 ``benchmarks/results/parked/STUDY/NAME.tar.gz`` and commits those archives. ``--unpark`` unpacks
 each into its trial's directory where this machine has no checkpoint of that trial, so the queue
 resumes it from there (its config.json then records the resume and this host) instead of starting
-it again. benchmarks/commit_finished.sh removes a trial's archive in the commit of its records.
+it again (benchmarks/resume_queue.sh and run_rough.sh run it before their queues; it refuses while
+a trial runs). benchmarks/commit_finished.sh removes a trial's archive once the trial has finished.
 """
 
 from __future__ import annotations
@@ -20,6 +21,9 @@ import argparse
 import json
 import shutil
 import subprocess
+import sys
+import tarfile
+import time
 from pathlib import Path
 
 from mol_torchrl.cli import first_paragraph
@@ -27,6 +31,7 @@ from mol_torchrl.trials import archive, finished, last_checkpoint, unpack
 
 ROOT = Path(__file__).resolve().parents[1]
 STUDIES = ("family", "sensitivity", "rough")
+PARTIAL = (".copying", ".unpacking", ".unparked")  # directories cut short or being made: never trials
 
 
 def unfinished(trial: Path) -> bool:
@@ -37,28 +42,70 @@ def unfinished(trial: Path) -> bool:
     return not finished(trial, json.loads(config.read_text())["total_simulations"])
 
 
+def parked_checkpoint(path: Path) -> str | None:
+    """The name of the checkpoint a parked archive holds, or None."""
+    with tarfile.open(path) as tar:
+        return next((name.split("/")[1] for name in tar.getnames() if name.startswith("checkpoints/")), None)
+
+
 def park(results: Path) -> list[Path]:
-    """Archive every unfinished, checkpointed trial of ``results``/STUDY/trials; the archives written."""
+    """Archive every unfinished, checkpointed trial of ``results``/STUDY/trials whose last
+    checkpoint is not parked already (a new archive of the same checkpoint would only add a blob
+    to git); the archives written."""
     written = []
     for study in STUDIES:
         for trial in sorted((results / study / "trials").glob("*/")):
-            if unfinished(trial) and last_checkpoint(trial) is not None:
-                written.append(archive(trial, results / "parked" / study / f"{trial.name}.tar.gz"))
+            checkpoint = last_checkpoint(trial)
+            if trial.name.endswith(PARTIAL) or checkpoint is None or not unfinished(trial):
+                continue
+            path = results / "parked" / study / f"{trial.name}.tar.gz"
+            if not (path.is_file() and parked_checkpoint(path) == checkpoint.name):
+                written.append(archive(trial, path))
     return written
 
 
 def unpark(results: Path) -> list[Path]:
-    """Unpack each parked archive whose trial has no checkpoint here and is not finished (a
-    directory holding only its records, as a recovered checkout has, is replaced); the trials
-    unpacked."""
+    """Unpack each parked archive whose trial has no checkpoint here and has not finished (a
+    directory holding only its records, as a recovered checkout has, is replaced once the archive
+    is unpacked beside it); the trials unpacked. An archive that cannot be unpacked is reported
+    and left, the others still unpacked."""
     unpacked = []
     for parked in sorted((results / "parked").glob("*/*.tar.gz")):
         trial = results / parked.parent.name / "trials" / parked.name.removesuffix(".tar.gz")
-        if last_checkpoint(trial) is not None or finished(trial):
+        if last_checkpoint(trial) is not None or (trial / "config.json").is_file() and not unfinished(trial):
+            continue
+        staged = trial.with_name(trial.name + ".unparked")
+        shutil.rmtree(staged, ignore_errors=True)
+        try:
+            unpack(parked, staged)
+        except (OSError, tarfile.TarError) as err:
+            print(f"could not unpark {parked}: {err}; {trial.name} will start again", file=sys.stderr)
             continue
         shutil.rmtree(trial, ignore_errors=True)
-        unpacked.append(unpack(parked, trial))
+        staged.rename(trial)
+        unpacked.append(trial)
     return unpacked
+
+
+def running_trials() -> list[str]:
+    """The command lines of the recipe runs on this machine (a trial without its first checkpoint
+    yet looks like a recovered directory: unpark must not replace it)."""
+    found = subprocess.run(["pgrep", "-af", "recipes/ppo_mol.py"], capture_output=True, text=True).stdout
+    return [line for line in found.splitlines() if "pgrep" not in line]
+
+
+def commit(paths: list[Path], message: str, cwd: Path) -> None:
+    """Commit ``paths`` (those still on disk), retried while the committer holds git's index."""
+    paths = [str(p) for p in paths if p.exists()]
+    if not paths:
+        return
+    for _ in range(6):
+        added = subprocess.run(["git", "add", "--", *paths], cwd=cwd)
+        if added.returncode == 0 and subprocess.run(["git", "commit", "-q", "-m", message, "--", *paths],
+                                                    cwd=cwd).returncode == 0:
+            return
+        time.sleep(5)
+    raise SystemExit(f"could not commit {paths}: see git's message above")
 
 
 def main(argv: list[str] | None = None) -> list[Path]:
@@ -70,6 +117,9 @@ def main(argv: list[str] | None = None) -> list[Path]:
     parser.add_argument("--no-commit", action="store_true", help="park without committing")
     args = parser.parse_args(argv)
     if args.unpark:
+        if running_trials():
+            parser.error("a trial is running on this machine (pgrep -af recipes/ppo_mol.py): unpark before its queue "
+                         "starts, never beside it")
         done = unpark(args.results)
         for trial in done:
             print(f"unparked {trial.relative_to(args.results)} (resumes from {last_checkpoint(trial).name})")
@@ -77,11 +127,11 @@ def main(argv: list[str] | None = None) -> list[Path]:
     done = park(args.results)
     for path in done:
         print(f"parked {path.relative_to(args.results)} ({path.stat().st_size / 1e6:.2f} MB)")
+    # a trial that finished meanwhile is the committer's: its archive may already be gone
+    done = [p for p in done if unfinished(args.results / p.parent.name / "trials" / p.name.removesuffix(".tar.gz"))]
     if done and not args.no_commit:
         names = ", ".join(path.name.removesuffix(".tar.gz") for path in done)
-        subprocess.run(["git", "add", "--", *map(str, done)], cwd=args.results, check=True)
-        subprocess.run(["git", "commit", "-q", "-m", f"Parked the running trials' last checkpoints: {names}",
-                        "--", *map(str, done)], cwd=args.results, check=True)
+        commit(done, f"Parked the running trials' last checkpoints: {names}", args.results)
     return done
 
 

@@ -25,7 +25,7 @@ mkdir -p runs
 if pgrep -f "benchmarks/run_family.sh" >/dev/null; then
   echo "the queue is already running"
 else
-  "$python" benchmarks/park_trials.py --unpark
+  "$python" benchmarks/park_trials.py --unpark || echo "parked trials not unpacked: they start again"
   nohup benchmarks/run_family.sh "$worktree" "$main" >> runs/family.log 2>&1 &
   echo "queue started from $worktree (runs/family.log)"
 fi

@@ -6,7 +6,7 @@
 #   git worktree add /work/rough <the frozen commit>
 #   nohup benchmarks/run_rough.sh /work/rough "$PWD" >> runs/rough.log 2>&1 &
 #
-# Rerun it after a stop: finished trials are skipped, checkpointed ones resume. Two trials at a
+# Rerun it after a stop: finished trials are skipped, checkpointed and parked ones resume. Two trials at a
 # time, one MuJoCo thread each, seed by seed across the four cells (the first three seeds: the pilot).
 set -euo pipefail
 frozen=$(cd "$1" && pwd)
@@ -30,5 +30,7 @@ if [ -n "$(git status --porcelain --untracked-files=no)" ]; then
   echo "$frozen has changes to tracked files: the trials would not be the frozen commit's" >&2
   exit 1
 fi
+# the trials the last session parked (benchmarks/park_trials.py --park), unpacked where this machine has no checkpoint
+"$python" "$main/benchmarks/park_trials.py" --unpark || echo "parked trials not unpacked: they start again"
 export PYTHONPATH=$frozen  # the frozen commit's package, whatever the venv has installed
 "$python" recipes/compare.py --preset rough --out "$main/benchmarks/results/rough" --no-section

@@ -2,7 +2,7 @@
 package's ``finished`` and ``TOTAL``, compare.py's declared cells and reports, run_sensitivity.py):
 each finished trial of the family and of the rough comparison is committed alone, then each
 report with its count of the declared trials, even where a figure it names is not drawn yet (a
-trial's parked checkpoint is removed in its commit); a
+trial's parked checkpoint is removed in its commit, or after it); a
 report whose code has uncommitted changes is held back while its trials are still committed."""
 
 import os
@@ -49,7 +49,8 @@ STAND_INS = {
             out = Path("benchmarks/results") / name
             count = len(list(out.glob("trials/*/metrics.json")))
             (out / "report.md").write_text(f"{count} trials\\n")
-            (out / f"{name}.md").write_text(f"{count} trials\\n")  # no figures/ drawn
+            (out / f"{name}.md").write_text(f"{count} trials\\n")
+            (out / "figures").mkdir(exist_ok=True)  # none drawn in it: an empty directory git cannot commit
             readme = Path("benchmarks/README.md")
             body = f"<!-- {name}:start -->\\n{count} trials\\n<!-- {name}:end -->"
             section = re.compile(rf"<!-- {name}:start -->.*?<!-- {name}:end -->", re.S)
@@ -78,6 +79,10 @@ STAND_INS = {
     "benchmarks/results/sensitivity/report.md": "nothing yet\n",
     # the family trial's checkpoint, parked by an earlier session (benchmarks/park_trials.py)
     "benchmarks/results/parked/family/random-limited-seed0.tar.gz": "an archive\n",
+    # an extension whose records were committed before its checkpoint was parked (the other order)
+    "benchmarks/results/sensitivity/trials/random-run-seed1/metrics.json": '{"simulations": 45000}',
+    "benchmarks/results/sensitivity/trials/random-run-seed1/config.json": '{"provenance": {"commit": "6c58a87c"}}',
+    "benchmarks/results/parked/sensitivity/random-run-seed1.tar.gz": "an archive\n",
 }
 
 
@@ -140,6 +145,8 @@ def test_finished_trials_and_their_reports_are_committed_and_a_report_is_held_ba
             "benchmarks/README.md", "benchmarks/results/family/family.md", "benchmarks/results/family/report.md"]
         # its eval_curves.png not drawn yet (the stand-in writes no README section)
         assert committed(repo, "Budget sensitivity report regenerated") == ["benchmarks/results/sensitivity/report.md"]
+        assert committed(repo, "Parked checkpoint of random-run-seed1 removed") == [
+            "benchmarks/results/parked/sensitivity/random-run-seed1.tar.gz"]
         assert committed(repo, "Rough (1 of 2) report regenerated") == [
             "benchmarks/README.md", "benchmarks/results/rough/report.md", "benchmarks/results/rough/rough.md"]
         readme = (repo / "benchmarks" / "README.md").read_text()

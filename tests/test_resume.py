@@ -83,11 +83,14 @@ def test_resume_extends_a_run_as_if_it_had_been_longer(tmp_path, longer, finishe
 
 
 @pytest.mark.xdist_group("resumed")  # one worker makes the module's two reference runs
-def test_a_trial_parked_on_one_machine_resumes_on_the_next_as_if_never_stopped(tmp_path, longer, finished):
+def test_a_trial_parked_on_one_machine_resumes_on_the_next_as_if_never_stopped(tmp_path, longer, finished,
+                                                                              monkeypatch):
     """benchmarks/park_trials.py: a running family trial (the 48-simulation run, its budget 64) is
     archived; on a "new machine" its directory holds config.json only (a recovered checkout's); the
     archive is unpacked there and the queue's resume ends with the uninterrupted run's metrics. A
-    finished trial is not parked, and a trial with its own checkpoint here is not overwritten."""
+    finished trial is not parked, a trial with its own checkpoint here is not overwritten, an
+    unreadable archive is passed over, the same checkpoint is not parked twice, and unparking is
+    refused while a trial runs."""
     park_trials = load("benchmarks/park_trials.py")
     results = tmp_path / "results"
     running, done = results / "family" / "trials" / "nsga2-nominal-seed0", results / "family" / "trials" / "done"
@@ -98,12 +101,21 @@ def test_a_trial_parked_on_one_machine_resumes_on_the_next_as_if_never_stopped(t
     (running / "metrics.json").unlink()  # a trial stopped mid-run: a checkpoint, no metrics
     parked = park_trials.main(["--park", "--results", str(results), "--no-commit"])
     assert parked == [results / "parked" / "family" / "nsga2-nominal-seed0.tar.gz"]
-    assert park_trials.main(["--unpark", "--results", str(results)]) == []  # its checkpoint is here
+    assert park_trials.unpark(results) == []  # its checkpoint is here (main refuses beside running trials)
     records = (running / "config.json").read_text()
     shutil.rmtree(running)  # the next machine
     running.mkdir()
     (running / "config.json").write_text(records)
-    assert park_trials.main(["--unpark", "--results", str(results)]) == [running]
+    broken = results / "parked" / "family" / "random-nominal-seed0.tar.gz"
+    broken.write_bytes(b"not a gzip")  # reported, left, and the others unpacked
+    assert park_trials.unpark(results) == [running]
+    assert not (results / "family" / "trials" / "random-nominal-seed0").exists()
+    assert park_trials.main(["--park", "--results", str(results), "--no-commit"]) == []  # the same checkpoint
+    with monkeypatch.context() as patch:
+        patch.setattr(park_trials, "running_trials", lambda: ["4242 python recipes/ppo_mol.py --out elsewhere"])
+        with pytest.raises(SystemExit) as refused:  # a running trial's first minutes look like a recovered one
+            park_trials.main(["--unpark", "--results", str(results)])
+        assert refused.value.code == 2
     resumed = ppo_mol.main(["--out", str(running), "--resume"])
     for key in SAME:
         assert resumed[key] == longer[key], key
