@@ -1,11 +1,15 @@
 """Where a run ran: the code's commit (and whether the tree was dirty), the machine (CPU model and
-flags, cores, host) and the library versions: what a trial's record needs for its result to be
-traced, and pooled only with trials trained the same way.
+flags, cores, host, boot) and the library versions: what a trial's record needs for its result
+to be traced, and pooled only with trials trained the same way.
+
+A host name does not tell machines apart where they are made from one image (this project's
+machines are all named ``vm``, with one CPU model): ``boot_id`` (Linux's, new at each boot) does,
+one boot of one machine from any other.
 
 Examples:
     >>> from mol_torchrl.provenance import provenance
     >>> sorted(provenance())
-    ['commit', 'cores', 'cpu_flags', 'cpu_model', 'dirty', 'hostname', 'python', 'versions']
+    ['boot_id', 'commit', 'cores', 'cpu_flags', 'cpu_model', 'dirty', 'hostname', 'python', 'versions']
 """
 
 from __future__ import annotations
@@ -55,6 +59,14 @@ def cpu() -> tuple[str, str]:
     return model, flags
 
 
+def boot_id() -> str | None:
+    """This boot's id (Linux: /proc/sys/kernel/random/boot_id), or None where there is none."""
+    try:
+        return Path("/proc/sys/kernel/random/boot_id").read_text().strip() or None
+    except OSError:
+        return None
+
+
 def versions() -> dict[str, str | None]:
     out = {}
     for name in LIBRARIES:
@@ -70,4 +82,5 @@ def provenance() -> dict:
     commit, dirty = code_version()
     model, flags = cpu()
     return {"commit": commit, "dirty": dirty, "cpu_model": model, "cpu_flags": flags, "cores": os.cpu_count(),
-            "hostname": socket.gethostname(), "python": platform.python_version(), "versions": versions()}
+            "hostname": socket.gethostname(), "boot_id": boot_id(), "python": platform.python_version(),
+            "versions": versions()}

@@ -114,7 +114,7 @@ def _trial(seed, commit, host="h1", dirty=False, start=None):
 
 
 def test_cells_of_one_commit_pool_and_others_are_refused_unless_declared_equivalent():
-    from mol_torchrl.reporting.pooling import UNKNOWN, cell_provenance, check_poolable
+    from mol_torchrl.reporting.pooling import UNKNOWN, cell_provenance, check_poolable, hosts_line
 
     same = [_trial(0, "a"), _trial(1, "a", host="h2")]
     check_poolable({("random", "run"): same})
@@ -124,6 +124,12 @@ def test_cells_of_one_commit_pool_and_others_are_refused_unless_declared_equival
     moved["metrics"]["provenance_start"] = {**moved["metrics"]["provenance"], "hostname": "h1"}
     moved["metrics"]["provenance_resumed"] = [moved["metrics"]["provenance"]]
     assert cell_provenance([*same, moved])["seeds_by_host"] == {"h1 (X)": [0, 2], "h2 (X)": [1, 2]}
+    booted = _trial(3, "a")  # two machines of one name and CPU, told apart by their boots
+    booted["metrics"]["provenance"] = {**booted["metrics"]["provenance"], "boot_id": "c61cf14f-b4d2"}
+    assert cell_provenance([same[0], booted])["seeds_by_host"] == {"h1 (X)": [0], "h1 (X, boot c61cf14f)": [3]}
+    assert hosts_line([booted]) == []
+    assert hosts_line([same[0], booted])[0].startswith("Hosts: each record's host name and CPU model (and boot, "
+                                                      "where recorded); 1 of 2 trials' records hold no boot id")
     mixed = [_trial(0, "a"), _trial(1, "b")]
     with pytest.raises(ValueError, match=r"random / run: its trials come from commits \['a', 'b'\]"):
         check_poolable({("random", "run"): mixed})

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from mol_torchrl.reporting.pooling import cell_provenance, check_poolable
+from mol_torchrl.reporting.pooling import cell_provenance, check_poolable, hosts_line
 from mol_torchrl.reporting.statistics import (
     RESAMPLES,
     bootstrap_interval,
@@ -291,7 +291,8 @@ def family_report(trials: list[dict], declared: Declared, frozen: str,
         lines += ["Missing (failed three times, never replaced by another seed): "
                   + ", ".join(f"{m} {sc} seed {seed}" for m, sc, seed in failed) + ".", ""]
     lines += [f"Primary metric: `{design.primary}` (lower is better; {design.reference}).", "",
-              *_cell_rows(cells, declared, resamples, design.primary, exploratory), "", *unstable_lines(trials)]
+              *_cell_rows(cells, declared, resamples, design.primary, exploratory), "", *hosts_line(trials),
+              *unstable_lines(trials)]
     shown = {**declared, **(exploratory or {})}
     lines += [*_aggregate_rows(cells, resamples, design, exploratory or {}),
               *(_tile_rows(cells, shown) if design.by_tile else []), *_secondary_rows(cells, shown, design),

@@ -30,15 +30,34 @@ def trial_commits(trial: dict) -> set[str]:
     return {r.get("commit") or UNKNOWN for r in _records(trial)} or {UNKNOWN}
 
 
+def host(record: dict) -> str:
+    """A record's machine: its host name and CPU model, and its boot where the record has one (one
+    host name can be many machines: see ``mol_torchrl.provenance``)."""
+    boot = f", boot {record['boot_id'][:8]}" if record.get("boot_id") else ""
+    return f"{record.get('hostname', '?')} ({record.get('cpu_model', '?')}{boot})"
+
+
+def hosts_line(trials: list[dict]) -> list[str]:
+    """What the hosts column can tell apart: where records hold no boot id, machines that share a
+    host name and CPU model are one entry."""
+    records = [_records(t) for t in trials]
+    unbooted = sum(not own or not all(r.get("boot_id") for r in own) for own in records)
+    if not unbooted:
+        return []
+    return [f"Hosts: each record's host name and CPU model (and boot, where recorded); {unbooted} of {len(trials)} "
+            "trials' records hold no boot id (their commit predates it): for them, machines that share a host name "
+            "and CPU model are one entry.", ""]
+
+
 def cell_provenance(runs: list[dict]) -> dict:
     """The commits and hosts of a cell's trials, whether any ran from a dirty tree, and which seeds
     each host ran: a trial resumed on another machine (its checkpoint parked, or extended) is listed
     under every host that trained part of it."""
     hosts = defaultdict(list)
     for trial in runs:
-        own = {f"{r.get('hostname', '?')} ({r.get('cpu_model', '?')})" for r in _records(trial)} or {UNKNOWN}
-        for host in own:
-            hosts[host].append(trial["seed"])
+        own = {host(r) for r in _records(trial)} or {UNKNOWN}
+        for name in own:
+            hosts[name].append(trial["seed"])
     return {"commits": sorted(set().union(*(trial_commits(t) for t in runs))),
             "hosts": sorted(hosts),
             "dirty": any(r.get("dirty") for t in runs for r in _records(t)),
