@@ -28,7 +28,9 @@ def rough(out, *args):
 
 @pytest.mark.parametrize("curriculum", ["nsga2", "nsga3", "moead", "random", "terrain-levels"])
 def test_smoke_trains_on_rough(tmp_path, curriculum):
-    metrics = rough(tmp_path, "--curriculum", curriculum)
+    # the terrain evaluation during training is the same for every curriculum: one run checks it
+    evaluations = ["--eval-every", "1" if curriculum == "nsga2" else "0"]
+    metrics = rough(tmp_path, "--curriculum", curriculum, *evaluations)
     assert metrics["simulations"] >= 40
     tiles = metrics["terrain_tiles"]  # 27 commands on three levels of each of the five types
     types = ("rough", "slope", "steps", "slope_inverted", "steps_inverted")
@@ -36,6 +38,7 @@ def test_smoke_trains_on_rough(tmp_path, curriculum):
     assert all(t["tasks"] == 27 and len(t["mean_distance_draws"]) == 1 for t in tiles)
     mean = sum(t["mean_distance"] for t in tiles) / len(tiles)
     assert metrics["terrain_mean_distance_over_draws"] == pytest.approx(mean)
+    assert len(metrics["eval_curve"]) == (3 if curriculum == "nsga2" else 0)  # smoke: 3 generations
     assert all("terrain_distance" in p and "grid_distance" in p for p in metrics["eval_curve"])
     # MOEA/D: the Das-Dennis weight count nearest the smoke's 8 in 5 objectives is 5 (the next is 15)
     assert len(metrics["population_commands"]) == (5 if curriculum == "moead" else 8)
