@@ -68,7 +68,7 @@ def archive(out: str | Path, path: str | Path) -> Path:
     """The finished run ``out`` as a resume needs it, in one ``.tar.gz`` at ``path``: config.json,
     metrics.json, logs/ and the last checkpoint (the previous one, a fallback for a corrupt last,
     left out: the archive is checked once, when made). Written under another name, then renamed."""
-    out, path = Path(out), Path(path)
+    out, path = Path(out).resolve(), Path(path)  # resolved as the rotation's checkpoint paths are
     checkpoint = last_checkpoint(out)
     if checkpoint is None or not (out / "config.json").is_file():
         raise ValueError(f"archive: {out} holds no finished run to archive (config.json and a checkpoint).")

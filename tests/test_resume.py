@@ -99,8 +99,8 @@ def test_a_trial_parked_on_one_machine_resumes_on_the_next_as_if_never_stopped(t
     config = json.loads((running / "config.json").read_text())
     (running / "config.json").write_text(json.dumps({**config, "total_simulations": 64}))
     (running / "metrics.json").unlink()  # a trial stopped mid-run: a checkpoint, no metrics
-    parked = park_trials.main(["--park", "--results", str(results), "--no-commit"])
-    assert parked == [results / "parked" / "family" / "nsga2-nominal-seed0.tar.gz"]
+    parked = park_trials.main(["--park", "--results", os.path.relpath(results), "--no-commit"])  # relative, too
+    assert [p.resolve() for p in parked] == [results / "parked" / "family" / "nsga2-nominal-seed0.tar.gz"]
     assert park_trials.unpark(results) == []  # its checkpoint is here (main refuses beside running trials)
     records = (running / "config.json").read_text()
     shutil.rmtree(running)  # the next machine
