@@ -198,8 +198,21 @@ def test_a_fitness_variant_replaces_the_objectives_the_algorithm_selects_on():
     assert "fitness" in curriculum.state_dict()
 
 
+@pytest.fixture(scope="module")
+def paper_run(tmp_path_factory):
+    """The paper's nsga2 at the viewer tests' settings, recorded once: every variant's negative
+    control (its run directory and the recording's entity paths)."""
+    from rerun.chunk import RrdReader
+
+    ppo_mol = load("recipes/ppo_mol.py")
+    out = tmp_path_factory.mktemp("paper")
+    ppo_mol.main([*SHORT_SMOKE, "--rerun", f"save:{out / 'paper.rrd'}", "--out", str(out / "run")])
+    return out / "run", {chunk.entity_path for chunk in RrdReader(str(out / "paper.rrd")).stream()}
+
+
+@pytest.mark.xdist_group("variant_views")  # one worker runs the shared negative control once
 @pytest.mark.parametrize("variant", ["magnitude", "progress", "learnability"])
-def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant):
+def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant, paper_run):
     """A run of nsga2+VARIANT records, per generation, each told command's factor (magnitude: the
     achieved speed factor, which pulls the projected points inside the unit sphere by exactly that
     much) or learning progress, and writes variant.png; the paper's nsga2 writes neither."""
@@ -232,18 +245,16 @@ def test_the_viewer_and_a_png_show_what_a_fitness_variant_saw(tmp_path, variant)
         if variant == "learnability":
             assert (values <= 1).all()
     assert (tmp_path / "run" / "variant.png").is_file()
-    paper = tmp_path / "paper.rrd"
-    ppo_mol.main([*SHORT_SMOKE, "--rerun", f"save:{paper}",
-                  "--out", str(tmp_path / "paper")])
-    assert not (tmp_path / "paper" / "variant.png").exists()
-    entities = {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
+    paper, entities = paper_run
+    assert not (paper / "variant.png").exists()
     assert "/objective_space/achieved" in entities  # recorded, but no variant's view
     views = {f"/{space}/{v}" for space in ("objective_space", "command_space")
              for v in ("magnitude", "progress", "learnability")}
     assert not views & entities, views & entities
 
 
-def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path):
+@pytest.mark.xdist_group("variant_views")
+def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path, paper_run):
     """A run of nsga2+immigrants50 records, for each bred generation, its uniform draws (half of 8)
     in command space, and writes immigrants.png; the paper's nsga2 does neither."""
 
@@ -261,11 +272,9 @@ def test_the_viewer_and_a_png_show_an_immigrants_variants_uniform_draws(tmp_path
             logged.extend(batch.column("Points3D:positions").to_pylist())
     assert [len(points) for points in logged] == [0, 4, 4]  # smoke: 3 generations of 8, the first not bred
     assert (tmp_path / "run" / "immigrants.png").is_file()
-    paper = tmp_path / "paper.rrd"
-    ppo_mol.main([*SHORT_SMOKE, "--rerun", f"save:{paper}",
-                  "--out", str(tmp_path / "paper")])
-    assert not (tmp_path / "paper" / "immigrants.png").exists()
-    assert "/command_space/immigrants" not in {chunk.entity_path for chunk in RrdReader(str(paper)).stream()}
+    paper, entities = paper_run
+    assert not (paper / "immigrants.png").exists()
+    assert "/command_space/immigrants" not in entities
 
 
 def test_artifacts_hold_a_fitness_variants_values_and_the_immigrants():
