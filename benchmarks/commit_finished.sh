@@ -44,7 +44,7 @@ changed() { [ -n "$(git status --porcelain --untracked-files=all -- "$@")" ]; } 
 commit() {  # message, paths...: retried while another git command holds the index; unstaged on failure
   local message=$1 kept=() path; shift
   for path in "$@"; do  # a path with no file on disk or in git (a figure not drawn yet) would fail `git add`
-    [ -n "$(git ls-files --cached --others --exclude-standard -- "$path")" ] && kept+=("$path")
+    [ -n "$(git ls-files --cached --others --exclude-standard -- "$path" 2>/dev/null)" ] && kept+=("$path")
   done
   (( ${#kept[@]} )) || return 0  # nothing to commit (`git commit --` alone would commit the whole index)
   set -- "${kept[@]}"
