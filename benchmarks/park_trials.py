@@ -43,9 +43,12 @@ def unfinished(trial: Path) -> bool:
 
 
 def parked_checkpoint(path: Path) -> str | None:
-    """The name of the checkpoint a parked archive holds, or None."""
-    with tarfile.open(path) as tar:
-        return next((name.split("/")[1] for name in tar.getnames() if name.startswith("checkpoints/")), None)
+    """The name of the checkpoint a parked archive holds, or None (none, or an unreadable archive)."""
+    try:
+        with tarfile.open(path) as tar:
+            return next((name.split("/")[1] for name in tar.getnames() if name.startswith("checkpoints/")), None)
+    except (OSError, tarfile.TarError):
+        return None
 
 
 def park(results: Path) -> list[Path]:
