@@ -42,6 +42,16 @@ def unfinished(trial: Path) -> bool:
     return not finished(trial, json.loads(config.read_text())["total_simulations"])
 
 
+def parked_path(results: Path, trial: Path) -> Path:
+    """Where ``trial`` (``results``/STUDY/trials/NAME) is parked: ``results``/parked/STUDY/NAME.tar.gz."""
+    return results / "parked" / trial.parent.parent.name / f"{trial.name}.tar.gz"
+
+
+def parked_trial(results: Path, parked: Path) -> Path:
+    """The trial directory a parked archive belongs to (the inverse of :func:`parked_path`)."""
+    return results / parked.parent.name / "trials" / parked.name.removesuffix(".tar.gz")
+
+
 def parked_checkpoint(path: Path) -> str | None:
     """The name of the checkpoint a parked archive holds, or None (none, or an unreadable archive)."""
     try:
@@ -61,7 +71,7 @@ def park(results: Path) -> list[Path]:
             checkpoint = last_checkpoint(trial)
             if trial.name.endswith(PARTIAL) or checkpoint is None or not unfinished(trial):
                 continue
-            path = results / "parked" / study / f"{trial.name}.tar.gz"
+            path = parked_path(results, trial)
             if not (path.is_file() and parked_checkpoint(path) == checkpoint.name):
                 written.append(archive(trial, path))
     return written
@@ -74,7 +84,7 @@ def unpark(results: Path) -> list[Path]:
     and left, the others still unpacked."""
     unpacked = []
     for parked in sorted((results / "parked").glob("*/*.tar.gz")):
-        trial = results / parked.parent.name / "trials" / parked.name.removesuffix(".tar.gz")
+        trial = parked_trial(results, parked)
         if last_checkpoint(trial) is not None or (trial / "config.json").is_file() and not unfinished(trial):
             continue
         staged = trial.with_name(trial.name + ".unparked")
@@ -131,9 +141,9 @@ def main(argv: list[str] | None = None) -> list[Path]:
     for path in done:
         print(f"parked {path.relative_to(args.results)} ({path.stat().st_size / 1e6:.2f} MB)")
     # a trial that finished meanwhile is the committer's: its archive may already be gone
-    done = [p for p in done if unfinished(args.results / p.parent.name / "trials" / p.name.removesuffix(".tar.gz"))]
+    done = [p for p in done if unfinished(parked_trial(args.results, p))]
     if done and not args.no_commit:
-        names = ", ".join(path.name.removesuffix(".tar.gz") for path in done)
+        names = ", ".join(parked_trial(args.results, path).name for path in done)
         commit(done, f"Parked the running trials' last checkpoints: {names}", args.results)
     return done
 
