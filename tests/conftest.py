@@ -1,10 +1,12 @@
 import os
 
 import pytest
-import torch
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-torch.set_num_threads(1)  # MuJoCo's pool owns the cores; torch ops here are tiny
+# inductor compiles in the test's process, not in a pool of fresh interpreters that each import
+# torch first: on 2 cores, the other busy with the other worker, the pool cost the compiled-update
+# test 59 CPU-s against 48 (tests/test_ppo.py, a cold cache, measured side by side)
+os.environ.setdefault("TORCHINDUCTOR_COMPILE_THREADS", "1")
 
 ALL_CORES = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
 SHARE = ALL_CORES  # this worker's share of the cores (set in pytest_configure)
@@ -17,6 +19,10 @@ def pytest_configure(config):
     oversubscribed pools cost 17-25 % more time (the smoke runs of tests/test_recipe.py, -n 2).
     Tests marked ``parallel`` start parallel work of their own and get every core."""
     global SHARE
+    if os.environ.get("PYTEST_XDIST_WORKER") is not None or not config.getoption("numprocesses", None):
+        import torch  # in a process that runs tests (xdist's controller runs none: it spares the import)
+
+        torch.set_num_threads(1)  # MuJoCo's pool owns the cores; torch ops here are tiny
     config.addinivalue_line("markers", "parallel: the test starts parallel work of its own (a browser, a Ray "
                                        "cluster, trials or env workers at once): it runs on every core")
     worker, count = os.environ.get("PYTEST_XDIST_WORKER"), int(os.environ.get("PYTEST_XDIST_WORKER_COUNT", "1"))
@@ -44,4 +50,6 @@ def pytest_runtest_setup(item):
 
 @pytest.fixture
 def rng():
+    import torch
+
     return torch.Generator().manual_seed(0)
