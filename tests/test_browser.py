@@ -8,11 +8,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import torch
 from scripts import load
 
-from mol_torchrl.curriculum import NSGA2Curriculum, ObjectiveSpace, front_order
-from mol_torchrl.viz import RerunStream, rank_colors
+from mol_torchrl.viz import RerunStream
 
 CHROMIUM = shutil.which("chromium")
 SCALE = 0.5  # device pixels per CSS pixel of the captured page
@@ -87,33 +85,13 @@ def logged_population_colours(recording: Path) -> np.ndarray:
 
 @pytest.mark.parallel
 @pytest.mark.xdist_group("browser")  # one headless Chromium at a time
-def test_web_viewer_shows_the_population(tmp_path):
-    stream = RerunStream("serve", web_port=free_port(), grpc_port=free_port())
-    curriculum, objectives = NSGA2Curriculum(population_size=50, seed=0), ObjectiveSpace()
-    for generation in range(3):
-        pop = curriculum.ask()
-        velocity = 0.6 * pop["command"]
-        pop["objectives"] = objectives.fitness(velocity, torch.rand(50, generator=torch.Generator().manual_seed(0)))
-        pop["velocity"] = velocity
-        curriculum.tell(pop)
-        stream.log_generation(generation, curriculum.population(), fitness=pop, simulations=50 * (generation + 1))
-    stream.flush()
-    colours = rank_colors(front_order(curriculum.population()["objectives"]).numpy())
-    enough = 200 * SCALE**2  # 50 at half resolution; 249 seen (869 at full resolution, against 200)
-    shot = screenshot(stream.url, Path(tmp_path) / "viewer.png", lambda shot: population_pixels(shot, colours) > enough)
-    assert population_pixels(shot, colours) > enough, f"too few of the population's pixels in command space ({shot})"
-
-
-@pytest.mark.parallel
-@pytest.mark.xdist_group("browser")  # one headless Chromium at a time
-def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
-    """A recording saved by an actual training run (the recipe's smoke preset), replayed from its
-    .rrd file into a web viewer, opens on a timeline where the population shows. The file is
-    served by the SDK (``log_file_from_path``) as RerunStream serves a live run: the ``rerun``
-    CLI serving a file keeps a core busy while it runs (rerun 0.41: 21 CPU-s in its first 21 s,
-    with no viewer attached), which slowed this test's captures twofold."""
-    import rerun as rr
-
+def test_a_training_runs_recording_served_as_a_live_run_opens_on_the_population(tmp_path):
+    """A recording saved by an actual training run (the recipe's smoke preset), served as
+    ``RerunStream("serve")`` serves a live run (a gRPC server with the default blueprint, the web
+    viewer on localhost, the URL it prints), opens in headless Chromium on a view where the last
+    population shows in its Pareto-rank colours. One test, one page: each page's viewer start-up
+    and first capture cost about 40 CPU-s here, and a second test of the live stream alone (a
+    curriculum's populations logged by the same ``log_generation``) cost as much again."""
     recording = tmp_path / "run.rrd"
     # the recipe's main, in this process (an interpreter's imports cost more than the run)
     load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--no-figures",
@@ -121,14 +99,10 @@ def test_a_training_recording_replayed_opens_on_the_population(tmp_path):
                                      "--rerun", f"save:{recording}"])
     colours = logged_population_colours(recording)
     assert len(colours) == 8  # smoke: a population of 8
-    replay, web = rr.RecordingStream("replay"), free_port()
-    uri = replay.serve_grpc(grpc_port=free_port())
-    rr.serve_web_viewer(web_port=web, open_browser=False, connect_to=uri)
-    replay.log_file_from_path(recording)
-    replay.flush()
-    # 8 small points: 15 pixels seen at half resolution (76 at full; a replay opened on a timeline
-    # without them shows none)
+    stream = RerunStream("serve", web_port=free_port(), grpc_port=free_port())
+    stream.rec.log_file_from_path(recording)  # the run's log, as the live stream would have sent it
+    stream.flush()
+    # 8 small points: 15 pixels seen at half resolution (76 at full; a view without them shows none)
     enough = 30 * SCALE**2
-    shot = screenshot(f"http://127.0.0.1:{web}/?url={uri}", tmp_path / "replay.png",
-                      lambda shot: population_pixels(shot, colours) > enough)
+    shot = screenshot(stream.url, tmp_path / "viewer.png", lambda shot: population_pixels(shot, colours) > enough)
     assert population_pixels(shot, colours) > enough, f"the population does not show in command space ({shot})"
