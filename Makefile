@@ -23,7 +23,7 @@ train: $(STAMP)
 	$(PY) recipes/ppo_mol.py $(ARGS)
 
 # one worker a core (tests are mostly single-threaded subprocess runs); the Ray tests, which kill
-# Ray workers by name, share one worker, as do the two browser tests
+# Ray workers by name, share one worker
 test: $(STAMP)
 	$(PY) -m pytest -q -n auto --dist loadgroup $(ARGS)
 

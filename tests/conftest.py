@@ -3,9 +3,10 @@ import os
 import pytest
 
 os.environ.setdefault("MUJOCO_GL", "egl")
-# inductor compiles in the test's process, not in a pool of fresh interpreters that each import
-# torch first: on 2 cores, the other busy with the other worker, the pool cost the compiled-update
-# test 59 CPU-s against 48 (tests/test_ppo.py, a cold cache, measured side by side)
+# inductor compiles in the compiling process (here and in every process the tests start), not in a
+# pool of fresh interpreters that each import torch first: on 2 cores, the other busy with the other
+# worker, the pool cost the compiled-update test 59 CPU-s against 48 (tests/test_ppo.py, a cold
+# cache, measured side by side)
 os.environ.setdefault("TORCHINDUCTOR_COMPILE_THREADS", "1")
 
 ALL_CORES = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None

@@ -86,12 +86,14 @@ def logged_population_colours(recording: Path) -> np.ndarray:
 @pytest.mark.parallel
 @pytest.mark.xdist_group("browser")  # one headless Chromium at a time
 def test_a_training_runs_recording_served_as_a_live_run_opens_on_the_population(tmp_path):
-    """A recording saved by an actual training run (the recipe's smoke preset), served as
-    ``RerunStream("serve")`` serves a live run (a gRPC server with the default blueprint, the web
-    viewer on localhost, the URL it prints), opens in headless Chromium on a view where the last
-    population shows in its Pareto-rank colours. One test, one page: each page's viewer start-up
-    and first capture cost about 40 CPU-s here, and a second test of the live stream alone (a
-    curriculum's populations logged by the same ``log_generation``) cost as much again."""
+    """A recording saved by an actual training run (the recipe's smoke preset), replayed into a
+    ``RerunStream("serve")`` (the gRPC server with the default blueprint and the web viewer on
+    localhost that a live run gets, at the URL it prints), opens in headless Chromium on a view
+    where the population shows in its Pareto-rank colours (those of any generation: the colours
+    follow ranks, not generations). The file's own blueprint is checked in
+    tests/test_viz.py. One test, one page: each page's viewer start-up and first capture cost
+    about 40 CPU-s here, and a second test of a curriculum's populations logged live (by the
+    same ``log_generation``) cost as much again."""
     recording = tmp_path / "run.rrd"
     # the recipe's main, in this process (an interpreter's imports cost more than the run)
     load("recipes/ppo_mol.py").main(["--preset", "smoke", "--episode-steps", "10", "--no-figures",

@@ -5,7 +5,7 @@ import pytest
 import torch
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-from recordings import column, read
+from recordings import column, read, read_blueprint
 from scripts import load
 from tensordict import TensorDict
 from torchrl.envs import Compose, TransformedEnv
@@ -130,8 +130,11 @@ def test_a_failing_viewer_warns_once_and_training_goes_on(tmp_path):
     stream.log_scalars(2, {"a": 2.0})  # silent from now on
 
 
-def test_recipe_streams_to_a_file(tmp_path):
-
+def test_recipe_streams_to_a_file_with_the_layout_a_replay_opens_on(tmp_path):
+    """A training run saved to an .rrd: its populations, losses and gaits, and the default blueprint
+    beside them (what a replay of the file opens on: every view at its origin, the time panel on
+    ``simulations``, where the last population shows; tests/test_browser.py sees that population
+    in a viewer served the way a live run is, with the blueprint sent by the server instead)."""
     ppo_mol = load("recipes/ppo_mol.py")
 
     path = tmp_path / "train.rrd"
@@ -141,6 +144,13 @@ def test_recipe_streams_to_a_file(tmp_path):
     assert len(column(data["/command_space/population"], "Points3D:positions")) == 3  # 3 generations
     assert any(p.startswith("/training/loss/") for p in data)
     assert any(p.startswith("/gait/velocity/env1/") for p in data)
+    blueprint = read_blueprint(path)
+    # a blueprint component's value is a list of one
+    origins = sorted(o for batches in blueprint.values() for o, in column(batches, "ViewBlueprint:space_origin"))
+    assert origins == sorted(["/command_space", "/objective_space", "/robot", "/gait/joints", "/gait/velocity",
+                              "/gait/contacts", "/training/eval", "/training/reward", "/training/curriculum",
+                              "/training/metrics", "/training/loss"])
+    assert column(blueprint["/time_panel"], "TimePanelBlueprint:timeline") == [["simulations"]]
 
 
 def packed(rgb):
