@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ctypes
 import json
+import re
 import shutil
 import signal
 import subprocess
@@ -13,7 +14,8 @@ import sys
 import tarfile
 from pathlib import Path
 
-from torchrl.checkpoint import CheckpointRotation
+# the names TorchRL's CheckpointRotation publishes a checkpoint under (its stages are dot-files)
+_ROTATED = re.compile(r"checkpoint-\d+(\.torchrl)?")
 
 
 def _die_with_parent() -> None:
@@ -41,7 +43,7 @@ def run_trial(out: str, command: list[str], retries: int = 2, simulations: int |
         if finished(out, simulations):
             break
         # resume from the last complete checkpoint; a trial killed before its first starts afresh
-        checkpointed = last_checkpoint(out) is not None
+        checkpointed = has_checkpoint(out)
         if not checkpointed and not fresh:
             raise RuntimeError(f"trial {out.name} holds no checkpoint to resume from, and may not start afresh")
         resume = ["--resume"] if checkpointed else []
@@ -53,8 +55,19 @@ def run_trial(out: str, command: list[str], retries: int = 2, simulations: int |
     return json.loads((out / "metrics.json").read_text())
 
 
+def has_checkpoint(out: str | Path) -> bool:
+    """Whether the run has written a checkpoint (an entry of TorchRL's rotation, renamed into
+    place once complete), found without importing torchrl: a process that only runs trials (a Ray
+    worker) then holds no torch: ~7 CPU-s of imports and ~270 MB spared. ``--resume`` loads the
+    newest that loads."""
+    folder = Path(out) / "checkpoints"
+    return folder.is_dir() and any(_ROTATED.fullmatch(entry.name) for entry in folder.iterdir())
+
+
 def last_checkpoint(out: str | Path) -> Path | None:
     """The run's newest complete checkpoint (TorchRL's rotation), or None."""
+    from torchrl.checkpoint import CheckpointRotation
+
     return CheckpointRotation(Path(out) / "checkpoints", keep_last=2).latest()
 
 

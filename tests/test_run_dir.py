@@ -99,3 +99,28 @@ def test_the_package_imports_without_the_warp_backend_or_a_shim_and_a_run_withou
 
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert done.stdout.split() == ["[]", "[]"]
+
+
+def test_the_trial_runner_holds_no_torch_and_sees_the_checkpoints_torchrls_rotation_published(tmp_path):
+    """``mol_torchrl.trials``, what a Ray worker imports to run a trial's process, imports no torch;
+    its ``has_checkpoint`` sees the checkpoints TorchRL's rotation published (directory or archive
+    format), where ``last_checkpoint`` finds them, and not a stage being written or another name."""
+    import subprocess
+
+    import torch
+    from torchrl.checkpoint import Checkpoint, CheckpointRotation
+
+    from mol_torchrl.trials import has_checkpoint, last_checkpoint
+
+    code = "import sys, mol_torchrl.trials; print(sorted(m for m in ('torch', 'torchrl') if m in sys.modules))"
+    imported = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert imported.split() == ["[]"]
+    for format in ("directory", "archive"):
+        run = tmp_path / format
+        assert not has_checkpoint(run) and last_checkpoint(run) is None
+        (run / "checkpoints" / ".checkpoint-000000000003.stage").mkdir(parents=True)  # a write cut short
+        (run / "checkpoints" / "checkpoint-latest").mkdir()
+        assert not has_checkpoint(run) and last_checkpoint(run) is None
+        rotation = CheckpointRotation(run / "checkpoints", keep_last=2)
+        rotation.save(Checkpoint(format=format, policy=torch.nn.Linear(2, 2)), step=3)
+        assert has_checkpoint(run) and last_checkpoint(run).name.startswith("checkpoint-000000000003"), format
