@@ -329,9 +329,9 @@ def make_loss(actor: ProbabilisticActor, critic: KeyModule, *, clip: float = 0.2
 class PPOUpdate:
     """U epochs of clipped PPO over one collected batch: advantages with the critic of each epoch,
     then every minibatch once: the loss's keys only (a minibatch's cost is mostly TorchRL's per-key
-    plumbing), shuffled once an epoch in one gather. With ``compile``, a minibatch's forward and
-    backward pass is one ``torch.compile``d function (TorchRL's own PPO recipes compile their update
-    too), its guards skipped after the first call (benchmarks/README.md
+    plumbing), shuffled once an epoch in one gather. With ``compile``, a minibatch's losses are one
+    ``torch.compile``d function, whose backward pass AOTAutograd compiles with it (TorchRL's own PPO
+    recipes compile their update too), its guards skipped after the first call (benchmarks/README.md
     ``training_throughput_isolated`` times each).
 
     Args:
@@ -366,12 +366,19 @@ class PPOUpdate:
         self.keys = [k for k in loss_module.in_keys if not (isinstance(k, tuple) and k[0] == "next")]
         self.keys += ["advantage", "value_target", "state_value"]
         self.loss_names = ["loss_objective", "loss_critic"] + (["loss_entropy"] if loss_module.entropy_bonus else [])
-        self.grad_step = torch.compile(self._grad_step) if compile else self._grad_step
+        # backward() is called outside the compiled function: inside, Dynamo stopped at it (a graph
+        # break) and traced the whole function a second time (the two compiled-update tests: 77 s
+        # against 58 s); the losses' graph brings its compiled backward either way
+        self.compute_losses = torch.compile(self._losses) if compile else self._losses
         self._skip_guards, self._warm = compile, False  # guards skipped once warm (see _step)
 
-    def _grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
+    def _losses(self, minibatch: TensorDictBase) -> torch.Tensor:
         terms = self.loss_module(minibatch)
-        losses = torch.stack([terms[name] for name in self.loss_names])
+        return torch.stack([terms[name] for name in self.loss_names])
+
+    def grad_step(self, minibatch: TensorDictBase) -> torch.Tensor:
+        """One minibatch's (compiled) losses and their gradients; the losses."""
+        losses = self.compute_losses(minibatch)
         losses.sum().backward()
         return losses.detach()
 

@@ -319,13 +319,13 @@ def test_a_minibatch_no_compiled_graph_fits_turns_the_guards_back_on():
     """Skipping guards makes torch raise where a new graph would be needed; the update then
     steps with the guards on (compiling that graph) and keeps them on."""
     loss, update = ppo_update(compile=False)
-    calls = []
+    calls, grad_step = [], update.grad_step
 
     def step_that_needs_a_new_graph(minibatch):
         calls.append(torch._dynamo.eval_frame._is_skip_guard_eval_unsafe_stance())
         if calls[-1]:
             raise RuntimeError("Recompilation triggered with skip_guard_eval_unsafe stance.")
-        return update._grad_step(minibatch)
+        return grad_step(minibatch)
 
     update.grad_step, update._skip_guards = step_that_needs_a_new_graph, True  # as compile=True sets it
     batch = random_rollout()

@@ -230,7 +230,7 @@ class PPOSettings:
     entropy_coeff: float = 0.0  # weight of PPO's entropy bonus (>= 0)
     critic_loss: Literal["smooth_l1", "l2"] = "smooth_l1"  # the value loss
     max_grad_norm: float = 1.0  # PPO's gradient clipping norm
-    compile: bool = True  # torch.compile the PPO minibatch step (about 30 s once, then faster)
+    compile: bool = True  # torch.compile the PPO minibatch losses (15-40 s once here, then faster)
 
     def check(self) -> None:
         positive, unit = (lambda x: _finite(x) and x > 0), (lambda x: _finite(x) and 0 < x <= 1)
