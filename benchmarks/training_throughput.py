@@ -340,7 +340,15 @@ def isolate() -> str:
 
     rows.append(("PPO minibatch step, ClipPPOLoss, eager", timed(lambda: step(clip_ppo), 100)))
     rows.append(("PPO minibatch step, the same loss by hand, eager", timed(lambda: step(by_hand), 100)))
-    compiled = torch.compile(clip_ppo)
+    def clip_ppo_losses(td):
+        terms = loss(td)
+        return terms["loss_objective"] + terms["loss_critic"]
+
+    compiled_losses = torch.compile(clip_ppo_losses)
+
+    def compiled(td):  # as PPOUpdate compiles it: the losses (their backward with them), backward() outside
+        compiled_losses(td).backward()
+
     tick = time.perf_counter()
     compiled(mb)
     compile_s = time.perf_counter() - tick
