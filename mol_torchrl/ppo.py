@@ -343,7 +343,7 @@ class PPOUpdate:
         epochs: U, passes over each batch.
         minibatches: per epoch.
         max_grad_norm: gradient clipping.
-        compile: ``torch.compile`` the minibatch step.
+        compile: ``torch.compile`` the minibatch's losses (``compute_losses``).
         threads: torch threads while updating (the simulator's are idle then); 0 keeps torch's.
 
     Examples:

@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import tarfile
+import zipfile
 from pathlib import Path
 
 # the names TorchRL's CheckpointRotation publishes a checkpoint under (its stages are dot-files)
@@ -57,11 +58,26 @@ def run_trial(out: str, command: list[str], retries: int = 2, simulations: int |
 
 def has_checkpoint(out: str | Path) -> bool:
     """Whether the run has written a checkpoint (an entry of TorchRL's rotation, renamed into
-    place once complete), found without importing torchrl: a process that only runs trials (a Ray
-    worker) then holds no torch: ~7 CPU-s of imports and ~270 MB spared. ``--resume`` loads the
-    newest that loads."""
+    place once complete, whose manifest.json reads), found without importing torchrl: a process
+    that only runs trials (a Ray worker) then holds no torch: ~7 CPU-s of imports and ~270 MB
+    spared. ``--resume`` loads the newest that loads."""
     folder = Path(out) / "checkpoints"
-    return folder.is_dir() and any(_ROTATED.fullmatch(entry.name) for entry in folder.iterdir())
+    return folder.is_dir() and any(_ROTATED.fullmatch(e.name) and _manifest_reads(e) for e in folder.iterdir())
+
+
+def _manifest_reads(checkpoint: Path) -> bool:
+    """Whether a checkpoint's manifest.json (at its root, in either of TorchRL's formats: a
+    directory or a zip archive) is there and parses: what a machine's crash after the rename can
+    leave truncated."""
+    try:
+        if checkpoint.is_dir():
+            json.loads((checkpoint / "manifest.json").read_text())
+        else:
+            with zipfile.ZipFile(checkpoint) as archived:
+                json.loads(archived.read("manifest.json"))
+    except (OSError, ValueError, KeyError, zipfile.BadZipFile):
+        return False
+    return True
 
 
 def last_checkpoint(out: str | Path) -> Path | None:

@@ -104,7 +104,8 @@ def test_the_package_imports_without_the_warp_backend_or_a_shim_and_a_run_withou
 def test_the_trial_runner_holds_no_torch_and_sees_the_checkpoints_torchrls_rotation_published(tmp_path):
     """``mol_torchrl.trials``, what a Ray worker imports to run a trial's process, imports no torch;
     its ``has_checkpoint`` sees the checkpoints TorchRL's rotation published (directory or archive
-    format), where ``last_checkpoint`` finds them, and not a stage being written or another name."""
+    format), where ``last_checkpoint`` finds them, and not a stage being written, another name or a
+    checkpoint whose manifest is truncated."""
     import subprocess
 
     import torch
@@ -124,3 +125,11 @@ def test_the_trial_runner_holds_no_torch_and_sees_the_checkpoints_torchrls_rotat
         rotation = CheckpointRotation(run / "checkpoints", keep_last=2)
         rotation.save(Checkpoint(format=format, policy=torch.nn.Linear(2, 2)), step=3)
         assert has_checkpoint(run) and last_checkpoint(run).name.startswith("checkpoint-000000000003"), format
+        # a truncated manifest (a crash after the rename): neither takes it for a checkpoint
+        published = last_checkpoint(run)
+        if format == "directory":
+            manifest = published / "manifest.json"
+            manifest.write_text(manifest.read_text()[:20])
+        else:
+            published.write_bytes(published.read_bytes()[:100])
+        assert not has_checkpoint(run) and last_checkpoint(run) is None, format
