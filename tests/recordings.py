@@ -3,18 +3,13 @@
 from rerun.chunk import RrdReader
 
 
-def read(path) -> dict:
-    """{entity path: [record batch, ...]} of an .rrd file."""
-    out = {}
-    for chunk in RrdReader(str(path)).stream():
-        out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())
-    return out
-
-
-def read_blueprint(path) -> dict:
-    """{entity path: [record batch, ...]} of the .rrd file's blueprint (its one blueprint store)."""
+def read(path, blueprint: bool = False) -> dict:
+    """{entity path: [record batch, ...]} of an .rrd file's recording (or, with ``blueprint``, of
+    its one blueprint store)."""
     reader = RrdReader(str(path))
-    store, = reader.blueprints()
+    store = None
+    if blueprint:
+        store, = reader.blueprints()
     out = {}
     for chunk in reader.stream(store=store):
         out.setdefault(chunk.entity_path, []).append(chunk.to_record_batch())

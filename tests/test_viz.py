@@ -5,7 +5,7 @@ import pytest
 import torch
 from pymoo.operators.survival.rank_and_crowding.metrics import calc_crowding_distance
 from pymoo.util.nds.non_dominated_sorting import NonDominatedSorting
-from recordings import column, read, read_blueprint
+from recordings import column, read
 from scripts import load
 from tensordict import TensorDict
 from torchrl.envs import Compose, TransformedEnv
@@ -144,7 +144,7 @@ def test_recipe_streams_to_a_file_with_the_layout_a_replay_opens_on(tmp_path):
     assert len(column(data["/command_space/population"], "Points3D:positions")) == 3  # 3 generations
     assert any(p.startswith("/training/loss/") for p in data)
     assert any(p.startswith("/gait/velocity/env1/") for p in data)
-    blueprint = read_blueprint(path)
+    blueprint = read(path, blueprint=True)
     # a blueprint component's value is a list of one
     origins = sorted(o for batches in blueprint.values() for o, in column(batches, "ViewBlueprint:space_origin"))
     assert origins == sorted(["/command_space", "/objective_space", "/robot", "/gait/joints", "/gait/velocity",
