@@ -43,9 +43,10 @@ def parent(pid: int) -> int:
     return int(Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[1])
 
 
-def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: float = 300, parents=False) -> None:
+def kill_when_checkpointed(trial: Path, pattern: str, killed: list, timeout: float = 1800, parents=False) -> None:
     """SIGKILL the processes matching ``pattern`` (or, with ``parents``, the processes that started
-    them: the trial's Ray worker) once ``trial`` has a checkpoint and no metrics."""
+    them: the trial's Ray worker) once ``trial`` has a checkpoint and no metrics. The deadline is
+    generous: on a loaded 2-core machine a smoke trial has taken minutes to reach its checkpoint."""
     deadline = time.time() + timeout
     while time.time() < deadline:
         if CheckpointRotation(trial / "checkpoints", keep_last=2).latest() is not None:
@@ -119,8 +120,7 @@ def test_a_grid_on_ray_gives_the_local_numbers_with_a_worker_killed(tmp_path, un
     out = tmp_path / "ray"
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
-    # a generous deadline: a local Ray can take minutes to start on a loaded 2-core machine
-    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed, 1800, True))
+    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed), kwargs={"parents": True})
     watcher.start()
     # both trials at once: a trial of one MuJoCo thread needs one CPU
     on_ray = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
