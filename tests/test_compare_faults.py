@@ -120,7 +120,8 @@ def test_a_grid_on_ray_gives_the_local_numbers_with_a_worker_killed(tmp_path, un
     out = tmp_path / "ray"
     trial = out / "trials" / "nsga2-nominal-seed0"
     killed = []
-    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed), kwargs={"parents": True})
+    watcher = threading.Thread(target=kill_when_checkpointed, args=(trial, f"--out {trial}", killed),
+                               kwargs={"parents": True})
     watcher.start()
     # both trials at once: a trial of one MuJoCo thread needs one CPU
     on_ray = compare.main([*grid(out, seeds=("0", "1")), "--backend", "ray", "--cpus-per-trial", "1"])
